@@ -1,0 +1,118 @@
+cmake_minimum_required(VERSION 3.18)
+project(flexinv VERSION 0.1.0 LANGUAGES C)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(FLEXINV_BUILD_TESTS "Build the test suite" ON)
+option(FLEXINV_BUILD_EXAMPLES "Build the examples" ON)
+option(BUILD_SHARED_LIBS "Build flexinv as a shared library (the static one is always built)" ON)
+option(FLEXINV_DEV_ASAN "Compile with AddressSanitizer" OFF)
+option(FLEXINV_DEV_UBSAN "Compile with UndefinedBehaviorSanitizer" OFF)
+option(FLEXINV_DEV_WERROR "Treat warnings as errors" OFF)
+option(FLEXINV_TEST_SANITIZERS "Add a test that builds and runs the suite under ASan+UBSan" OFF)
+set(BLA_VENDOR "" CACHE STRING "BLAS vendor for FindBLAS (empty: OpenBLAS when present, else reference)")
+
+foreach(opt FLEXINV_BUILD_TESTS FLEXINV_BUILD_EXAMPLES BUILD_SHARED_LIBS FLEXINV_DEV_ASAN
+        FLEXINV_DEV_UBSAN FLEXINV_DEV_WERROR FLEXINV_TEST_SANITIZERS)
+  message(STATUS "flexinv: ${opt} = ${${opt}}")
+endforeach()
+
+# BLAS/LAPACK: FindBLAS prefers OpenBLAS when it is installed; Debian's
+# reference libblas also exports the cblas_* symbols used here.
+if(BLA_VENDOR STREQUAL "")
+  unset(BLA_VENDOR)
+endif()
+find_package(BLAS REQUIRED)
+find_package(LAPACK REQUIRED)
+find_path(FLEXINV_LAPACK_H lapack.h REQUIRED
+          DOC "lapack.h (Debian: liblapacke-dev, build time only)")
+find_path(FLEXINV_CBLAS_H cblas.h PATH_SUFFIXES openblas openblas-pthread REQUIRED)
+message(STATUS "flexinv: BLAS = ${BLAS_LIBRARIES}")
+message(STATUS "flexinv: LAPACK = ${LAPACK_LIBRARIES}")
+find_library(FLEXINV_LIBM m)
+
+set(FLEXINV_SOURCES
+  src/alloc.c src/status.c src/settings.c src/model.c src/rigid.c src/xprec.c
+  src/eig_dense.c src/invariants.c src/api.c)
+
+# Per-target warning and sanitizer flags (never global CMAKE_C_FLAGS).
+set(FLEXINV_WARN -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
+if(FLEXINV_DEV_WERROR)
+  list(APPEND FLEXINV_WARN -Werror)
+endif()
+set(FLEXINV_SAN "")
+if(FLEXINV_DEV_ASAN)
+  list(APPEND FLEXINV_SAN -fsanitize=address -fno-omit-frame-pointer)
+endif()
+if(FLEXINV_DEV_UBSAN)
+  list(APPEND FLEXINV_SAN -fsanitize=undefined -fno-sanitize-recover=undefined)
+endif()
+
+function(flexinv_target_flags tgt)
+  target_compile_options(${tgt} PRIVATE ${FLEXINV_WARN} ${FLEXINV_SAN})
+  target_link_options(${tgt} PRIVATE ${FLEXINV_SAN})
+endfunction()
+
+function(flexinv_add_library name type)
+  add_library(${name} ${type} ${FLEXINV_SOURCES})
+  set_target_properties(${name} PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON
+    C_EXTENSIONS OFF C_VISIBILITY_PRESET hidden OUTPUT_NAME flexinv
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+  target_include_directories(${name}
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${FLEXINV_LAPACK_H} ${FLEXINV_CBLAS_H})
+  target_compile_definitions(${name} PRIVATE FLEXINV_BUILDING)
+  # The double-double kernels rely on exact IEEE operations.
+  set_source_files_properties(src/xprec.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+  target_link_libraries(${name} PRIVATE ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+  if(FLEXINV_LIBM)
+    target_link_libraries(${name} PRIVATE ${FLEXINV_LIBM})
+  endif()
+  flexinv_target_flags(${name})
+endfunction()
+
+flexinv_add_library(flexinv_static STATIC)
+target_compile_definitions(flexinv_static PUBLIC FLEXINV_STATIC)
+if(BUILD_SHARED_LIBS)
+  flexinv_add_library(flexinv SHARED)
+else()
+  add_library(flexinv ALIAS flexinv_static)
+endif()
+add_library(flexinv::flexinv ALIAS flexinv)
+
+# ---- install: header, libraries, CMake package, pkg-config ----------------
+set(FLEXINV_INSTALL_TARGETS flexinv_static)
+if(BUILD_SHARED_LIBS)
+  list(APPEND FLEXINV_INSTALL_TARGETS flexinv)
+endif()
+install(TARGETS ${FLEXINV_INSTALL_TARGETS} EXPORT flexinvTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES include/flexinv.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT flexinvTargets NAMESPACE flexinv:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexinv)
+configure_package_config_file(cmake/flexinvConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/flexinvConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexinv)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/flexinvConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexinvConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/flexinvConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/flexinv)
+# Private link line for static users of the .pc file.
+list(JOIN LAPACK_LIBRARIES " " FLEXINV_PC_LAPACK)
+list(JOIN BLAS_LIBRARIES " " FLEXINV_PC_BLAS)
+set(FLEXINV_PC_LIBS_PRIVATE "${FLEXINV_PC_LAPACK} ${FLEXINV_PC_BLAS} -lm")
+configure_file(cmake/flexinv.pc.in ${CMAKE_CURRENT_BINARY_DIR}/flexinv.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexinv.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+if(FLEXINV_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(FLEXINV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,6 @@
+foreach(ex rod)
+  add_executable(${ex} ${ex}.c)
+  set_target_properties(${ex} PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+  target_link_libraries(${ex} PRIVATE flexinv::flexinv m)
+  flexinv_target_flags(${ex})
+endforeach()

@@ -1,0 +1,400 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file flexinv.h
+ * @brief flexinv: inertial integrals (inertia invariants) of flexible bodies.
+ *
+ * flexinv evaluates the integrals that a multibody simulator needs for a
+ * flexible body in a floating frame of reference, from finite-element data:
+ * the free-free mass matrix M, the stiffness matrix K and the node
+ * coordinates. With T = [R  Phi_full] (R the rigid-body map, Phi_full the
+ * reduction basis padded with zeros on the boundary dofs) it returns the
+ * blocks of T^T M T and Phi^T K_II Phi:
+ *
+ *     I_o  = R^T M R            rigid-body mass matrix about the origin (r x r)
+ *     M_of = R^T M Phi_full     rigid/flexible coupling                 (r x m)
+ *     M_ff = Phi^T M_II Phi     modal mass                              (m x m)
+ *     K_ff = Phi^T K_II Phi     modal stiffness                         (m x m)
+ *
+ * The default basis is the m lowest fixed-interface (clamped-boundary)
+ * normal modes of K_II v = lambda M_II v; a caller may pass its own basis.
+ *
+ * Conventions used throughout:
+ * - Matrices are column-major. Indices are 0-based and of type flexinv_int.
+ * - Dofs are numbered node by node; node k owns dofs k*d .. k*d+d-1, where d
+ *   is the number of components in the layout, in the layout's order.
+ * - Rigid components are ordered tx, ty, tz, rx, ry, rz (those present).
+ *   A small rigid rotation theta moves a point at offset s from the origin
+ *   by theta x s. Rotations are in radians, frequencies in rad/s.
+ * - Interior dofs are the dofs of all non-boundary nodes, in increasing
+ *   global dof order; Phi has one row per interior dof.
+ *
+ * Threads: the library has no global state. Separate contexts may be used
+ * concurrently from different threads; one context must not be used from
+ * two threads at once.
+ *
+ * Typical use:
+ * @code
+ *   flexinv_settings s;
+ *   flexinv_settings_default(&s);
+ *   s.n_modes = 5;
+ *   flexinv_model mdl = {0};
+ *   mdl.n_nodes = n; mdl.coords = xyz; mdl.layout = "ux";
+ *   mdl.mass = flexinv_matrix_dense(n, M);
+ *   mdl.stiffness = flexinv_matrix_dense(n, K);
+ *   flexinv_ctx *ctx; flexinv_info info;
+ *   if (flexinv_create(&ctx, &mdl, &s, &info) == FLEXINV_OK &&
+ *       flexinv_compute(ctx, &info) == FLEXINV_OK) {
+ *       const flexinv_result *res = flexinv_get_result(ctx);
+ *       ... res->M_of[i + j * res->n_rigid] ...
+ *   }
+ *   flexinv_destroy(ctx);
+ * @endcode
+ */
+#ifndef FLEXINV_H
+#define FLEXINV_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** @name Version
+ *  Compile-time version; flexinv_version() gives the run-time one. */
+/**@{*/
+#define FLEXINV_VERSION_MAJOR 0
+#define FLEXINV_VERSION_MINOR 1
+#define FLEXINV_VERSION_PATCH 0
+/**@}*/
+
+/** Export macro: FLEXINV_BUILDING is defined while building the library,
+ *  FLEXINV_STATIC by users of the static library on platforms that care. */
+#if defined(FLEXINV_STATIC)
+#define FLEXINV_API
+#elif defined(_WIN32)
+#if defined(FLEXINV_BUILDING)
+#define FLEXINV_API __declspec(dllexport)
+#else
+#define FLEXINV_API __declspec(dllimport)
+#endif
+#elif defined(__GNUC__) && __GNUC__ >= 4
+#define FLEXINV_API __attribute__((visibility("default")))
+#else
+#define FLEXINV_API
+#endif
+
+/** Index type of the whole API; fixed at 64 bits in every build. */
+typedef int64_t flexinv_int;
+
+/* ------------------------------------------------------------------------ */
+/** Status codes. Values are stable: never renumbered, only appended. */
+typedef enum flexinv_status {
+    FLEXINV_OK = 0,                    /**< success */
+    FLEXINV_E_NULL = 1,                /**< a required pointer is NULL */
+    FLEXINV_E_DIM = 2,                 /**< a size is zero, negative or inconsistent */
+    FLEXINV_E_NOT_FINITE = 3,          /**< NaN or Inf in M, K, coordinates, origin or basis */
+    FLEXINV_E_NOT_SYMMETRIC = 4,       /**< M or K not symmetric within settings.sym_tol */
+    FLEXINV_E_SETTINGS = 5,            /**< a settings field is out of range */
+    FLEXINV_E_LAYOUT = 6,              /**< the dof layout string names an unknown or repeated component */
+    FLEXINV_E_BOUNDARY = 7,            /**< boundary node out of range or repeated */
+    FLEXINV_E_NOT_PSD = 8,             /**< M is not positive semidefinite */
+    FLEXINV_E_UNDERCONSTRAINED = 9,    /**< K_II singular: the boundary does not fix the rigid motion */
+    FLEXINV_E_TOO_MANY_MODES = 10,     /**< n_modes exceeds the interior dofs (or finite-frequency modes) */
+    FLEXINV_E_NORMALIZATION = 11,      /**< a mode cannot be normalised as asked (zero at the chosen dof) */
+    FLEXINV_E_NO_CONVERGENCE = 12,     /**< the eigensolver did not converge */
+    FLEXINV_E_NOMEM = 13,              /**< an allocation failed */
+    FLEXINV_E_OVERFLOW = 14,           /**< a size overflows size_t or the LAPACK integer */
+    FLEXINV_E_BACKEND_UNAVAILABLE = 15,/**< the requested backend or matrix kind is not in this build */
+    FLEXINV_E_BACKEND_FAILED = 16,     /**< a backend reported an unexpected error (see info.backend_code) */
+    FLEXINV_E_CANCELLED = 17,          /**< settings.cancel_fn asked to stop */
+    FLEXINV_E_NOT_POSDEF = 18,         /**< M_II not positive definite where the chosen method needs it */
+    FLEXINV_STATUS_COUNT_ = 19         /**< one past the last status; not a status */
+} flexinv_status;
+
+/** Warning bits in flexinv_info.warnings. Warnings never change the status. */
+enum {
+    FLEXINV_W_RIGID_CHECK = 1u << 0,      /**< ||K R|| / (||K|| ||R||) above settings.rigid_tol */
+    FLEXINV_W_ILL_CONDITIONED = 1u << 1,  /**< K_II nearly singular (cond estimate above 1e12) */
+    FLEXINV_W_NOT_REFINED = 1u << 2,      /**< refinement stopped before the residual reached its floor */
+    FLEXINV_W_BASIS_NOT_ORTHOGONAL = 1u << 3 /**< caller basis far from M-orthogonal (info only) */
+};
+
+/** Dof components of a node; also used to name rigid components
+ *  (FLEXINV_UX..UZ name translations tx..tz, RX..RZ name rotations). */
+typedef enum flexinv_component {
+    FLEXINV_UX = 0, FLEXINV_UY = 1, FLEXINV_UZ = 2,
+    FLEXINV_RX = 3, FLEXINV_RY = 4, FLEXINV_RZ = 5
+} flexinv_component;
+
+/** Output mask bits for flexinv_settings.outputs. */
+enum {
+    FLEXINV_OUT_I_O = 1u << 0,   /**< rigid-body mass matrix I_o (r x r) */
+    FLEXINV_OUT_M_OF = 1u << 1,  /**< coupling M_of (r x m) */
+    FLEXINV_OUT_M_FF = 1u << 2,  /**< modal mass M_ff (m x m) */
+    FLEXINV_OUT_K_FF = 1u << 3,  /**< modal stiffness K_ff (m x m) */
+    FLEXINV_OUT_OMEGA = 1u << 4, /**< circular frequencies omega (m), rad/s */
+    FLEXINV_OUT_PHI = 1u << 5,   /**< the basis Phi (n_interior x m) */
+    FLEXINV_OUT_R = 1u << 6,     /**< the rigid-body map R (n_dofs x r) */
+    FLEXINV_OUT_DEFAULT = (1u << 0) | (1u << 1) | (1u << 2) | (1u << 3) | (1u << 4),
+    FLEXINV_OUT_ALL = (1u << 7) - 1u
+};
+
+/** Mode normalisation (eigen path only; a caller basis is used as given). */
+typedef enum flexinv_normalization {
+    FLEXINV_NORM_MASS = 0, /**< mass-normalised: M_ff = I */
+    FLEXINV_NORM_DOF = 1,  /**< value +1 at (norm_node, norm_component), the paper's tip scaling */
+    FLEXINV_NORM_MAX = 2   /**< largest |component| = 1, that component positive */
+} flexinv_normalization;
+
+/** Eigen backends. */
+typedef enum flexinv_backend {
+    FLEXINV_BACKEND_AUTO = 0,  /**< choose by size and availability */
+    FLEXINV_BACKEND_DENSE = 1  /**< LAPACK, dense storage */
+} flexinv_backend;
+
+/** Dense eigen methods. */
+typedef enum flexinv_method {
+    /** Default. Symmetric scaling, Cholesky of K_II (never of M_II), the
+     *  largest eigenvalues of L^-1 M_II L^-T by an index-range driver, then
+     *  subspace refinement with residuals and Rayleigh quotients accumulated
+     *  in double-double arithmetic. Works with singular M_II. */
+    FLEXINV_METHOD_ROBUST = 0,
+    /** LAPACK dsygvx on (K_II, M_II) as most codes call it (Cholesky of
+     *  M_II); no refinement. Kept to show the difference; fails with
+     *  FLEXINV_E_NOT_POSDEF when M_II is singular. */
+    FLEXINV_METHOD_PLAIN = 1
+} flexinv_method;
+
+/** Matrix storage kinds for flexinv_matrix. */
+typedef enum flexinv_matrix_kind {
+    FLEXINV_MATRIX_DENSE = 0, /**< full n x n column-major, both triangles stored */
+    FLEXINV_MATRIX_CSC = 1    /**< compressed sparse column (needs the sparse backend) */
+} flexinv_matrix_kind;
+
+/** Which triangle a CSC matrix stores. */
+typedef enum flexinv_triangle {
+    FLEXINV_TRI_BOTH = 0, FLEXINV_TRI_UPPER = 1, FLEXINV_TRI_LOWER = 2
+} flexinv_triangle;
+
+/* ------------------------------------------------------------------------ */
+/** Allocator hooks. Both NULL means malloc/free. alloc(user, size) returns
+ *  memory aligned for double or NULL; free(user, ptr) accepts NULL. */
+typedef struct flexinv_allocator {
+    void *(*alloc)(void *user, size_t size);
+    void (*free)(void *user, void *ptr);
+    void *user;
+} flexinv_allocator;
+
+/** Log levels for flexinv_settings.log_fn. */
+enum { FLEXINV_LOG_ERROR = 1, FLEXINV_LOG_WARN = 2, FLEXINV_LOG_INFO = 3, FLEXINV_LOG_DEBUG = 4 };
+
+/** Log callback: receives a one-line message without a newline. */
+typedef void (*flexinv_log_fn)(void *user, int level, const char *message);
+
+/** Cancellation callback, polled between phases and refinement steps;
+ *  return non-zero to stop with FLEXINV_E_CANCELLED. */
+typedef int (*flexinv_cancel_fn)(void *user);
+
+/** A symmetric matrix described by caller-owned arrays, never modified.
+ *  Build one with flexinv_matrix_dense(). */
+typedef struct flexinv_matrix {
+    int kind;                  /**< a flexinv_matrix_kind */
+    flexinv_int n;             /**< rows = columns */
+    const double *values;      /**< dense: n*n values; CSC: nnz values */
+    const flexinv_int *colptr; /**< CSC only: n+1 column starts; NULL for dense */
+    const flexinv_int *rowind; /**< CSC only: row index of each value; NULL for dense */
+    int triangle;              /**< CSC only: a flexinv_triangle */
+} flexinv_matrix;
+
+/** The body: caller-owned views, copied by flexinv_create and never
+ *  modified. Zero-initialise, then fill the fields. */
+typedef struct flexinv_model {
+    flexinv_int n_nodes;       /**< number of nodes, >= 1 */
+    const double *coords;      /**< 3*n_nodes undeformed coordinates x,y,z per node */
+    const char *layout;        /**< components per node, comma-separated from
+                                    ux,uy,uz,rx,ry,rz, e.g. "ux" or "ux,uy,uz,rx,ry,rz" */
+    flexinv_matrix mass;       /**< free-free M, n_nodes*d square, positive semidefinite */
+    flexinv_matrix stiffness;  /**< free-free K, same size */
+    flexinv_int n_boundary;    /**< number of boundary (clamped) nodes; 0 means node 0 */
+    const flexinv_int *boundary; /**< n_boundary distinct node indices, or NULL */
+    const double *origin;      /**< 3 coordinates of the frame origin p, or NULL for
+                                    the position of the first boundary node */
+    flexinv_int n_basis;       /**< columns of a caller basis; used only if basis != NULL */
+    const double *basis;       /**< caller basis Phi, n_interior x n_basis column-major, or
+                                    NULL to compute fixed-interface modes */
+} flexinv_model;
+
+/** Default values of flexinv_settings. */
+#define FLEXINV_DEFAULT_N_MODES 10
+#define FLEXINV_DEFAULT_SYM_TOL 1e-10
+#define FLEXINV_DEFAULT_PSD_TOL 1e-12
+#define FLEXINV_DEFAULT_RIGID_TOL 1e-8
+#define FLEXINV_DEFAULT_MAX_REFINE 30
+
+/** Settings. Call flexinv_settings_default() first, then change fields. */
+typedef struct flexinv_settings {
+    unsigned outputs;      /**< FLEXINV_OUT_* mask; default FLEXINV_OUT_DEFAULT. Only
+                                outputs asked for are computed; without M_OF, M_FF, K_FF,
+                                OMEGA or PHI no eigensolve runs */
+    flexinv_int n_modes;   /**< m, number of fixed-interface modes, 0..n_interior;
+                                default 10; ignored with a caller basis */
+    int normalization;     /**< a flexinv_normalization; default FLEXINV_NORM_MASS */
+    flexinv_int norm_node; /**< node for FLEXINV_NORM_DOF (must be interior); default -1 */
+    int norm_component;    /**< component for FLEXINV_NORM_DOF (a flexinv_component in
+                                the layout); default -1 */
+    int backend;           /**< a flexinv_backend; default FLEXINV_BACKEND_AUTO */
+    int method;            /**< a flexinv_method; default FLEXINV_METHOD_ROBUST */
+    double sym_tol;        /**< relative symmetry tolerance: |A_ij - A_ji| <= sym_tol max|A|;
+                                default 1e-10, range [0, 1) */
+    double psd_tol;        /**< negative eigenvalues of M down to -psd_tol ||M|| are taken as
+                                rounding; default 1e-12, range [0, 1) */
+    double rigid_tol;      /**< warning threshold of the rigid-body check; default 1e-8, > 0 */
+    int max_refine;        /**< maximum refinement steps (robust method); default 30, 0..1000 */
+    int check_psd;         /**< non-zero: check M is positive semidefinite at create
+                                (O(n^3)); default 1 */
+    flexinv_allocator allocator; /**< default: malloc/free; fixed at create */
+    flexinv_log_fn log_fn; /**< default NULL (silent) */
+    int log_level;         /**< highest level passed to log_fn; default FLEXINV_LOG_WARN */
+    flexinv_cancel_fn cancel_fn; /**< default NULL */
+    void *user;            /**< passed to log_fn and cancel_fn */
+} flexinv_settings;
+
+/** Information about a create or compute call. Caller-allocated; every
+ *  entry point that takes one fills it (also on failure). */
+typedef struct flexinv_info {
+    int status;                /**< the returned flexinv_status */
+    unsigned warnings;         /**< FLEXINV_W_* bits */
+    int backend_used;          /**< flexinv_backend that ran, 0 if no eigensolve */
+    int method_used;           /**< flexinv_method that ran, -1 if no eigensolve */
+    flexinv_int n_dofs;        /**< N */
+    flexinv_int n_interior;    /**< |I| */
+    flexinv_int n_rigid;       /**< r */
+    flexinv_int n_modes;       /**< m of the last compute */
+    int refine_steps;          /**< refinement steps taken */
+    double rigid_check;        /**< ||K R||_F / (||K||_F ||R||_F) */
+    double max_rel_residual;   /**< max over modes of ||K v - lambda M v|| /
+                                    ((||K|| + |lambda| ||M||) ||v||), Frobenius matrix norms */
+    double max_orth_error;     /**< max |v_i^T M v_j| / sqrt(v_i^T M v_i v_j^T M v_j), i != j */
+    double max_rel_lambda_bound; /**< max over modes of the relative eigenvalue error bound */
+    double cond_K_II;          /**< 1-norm condition estimate of K_II (scaled), 0 if not computed */
+    double cond_M_II;          /**< 1-norm condition estimate of M_II (Inf if singular), 0 if not computed */
+    double t_setup;            /**< s, validation, copies and R (create) */
+    double t_eigen;            /**< s, eigensolve and refinement */
+    double t_products;         /**< s, invariant products and normalisation */
+    double t_diagnostics;      /**< s, residuals and bounds */
+    double t_compute;          /**< s, the whole compute call */
+    double t_total;            /**< s, t_setup + t_compute */
+    size_t peak_bytes;         /**< peak bytes held through the allocator by this context */
+    flexinv_int backend_code;  /**< raw LAPACK INFO of a failed backend call, else 0 */
+    char message[160];         /**< one line naming the culprit on failure; empty on success */
+} flexinv_info;
+
+/** Results, owned by the context; valid until the next successful compute
+ *  or destroy. Arrays not asked for are NULL. Column-major. */
+typedef struct flexinv_result {
+    flexinv_int n_dofs;        /**< N */
+    flexinv_int n_interior;    /**< |I| */
+    flexinv_int n_rigid;       /**< r */
+    flexinv_int n_modes;       /**< m */
+    int rigid_components[6];   /**< flexinv_component of each rigid component, first r used */
+    const flexinv_int *interior_dofs; /**< global dof of each interior dof (n_interior) */
+    const double *I_o;         /**< r x r */
+    const double *M_of;        /**< r x m */
+    const double *M_ff;        /**< m x m */
+    const double *K_ff;        /**< m x m */
+    const double *omega;       /**< m, rad/s; for a caller basis sqrt(K_ff_ii / M_ff_ii) */
+    const double *Phi;         /**< n_interior x m */
+    const double *R;           /**< N x r */
+    /* Per-mode accuracy (eigen path; NULL for a caller basis). */
+    const double *rel_residual;   /**< m, relative residual as in info.max_rel_residual */
+    const double *lambda_bound;   /**< m, bound on |lambda - lambda_exact| / lambda */
+    const double *angle_bound;    /**< m, bound on sin of the angle to the exact eigenvector
+                                       (or its cluster's invariant subspace), K-inner product */
+    const double *M_of_bound;     /**< m, bound on ||M_of(:,i) - exact||_2 (first order) */
+    const double *M_ff_bound;     /**< m, bound on |M_ff(i,i) - exact| (first order) */
+} flexinv_result;
+
+/** Opaque context. */
+typedef struct flexinv_ctx flexinv_ctx;
+
+/* ------------------------------------------------------------------------ */
+/** @name Meta */
+/**@{*/
+/** Run-time version string "MAJOR.MINOR.PATCH". */
+FLEXINV_API const char *flexinv_version(void);
+
+/** Capability bits of this build. */
+enum {
+    FLEXINV_CAP_DENSE = 1u << 0, /**< LAPACK dense backend (always) */
+    FLEXINV_CAP_SPARSE = 1u << 1 /**< sparse backend and CSC input */
+};
+/** Bitmask of FLEXINV_CAP_* available in this build. */
+FLEXINV_API unsigned flexinv_capabilities(void);
+
+/** Static English text for any status value; "unknown status" outside the range. */
+FLEXINV_API const char *flexinv_strerror(int status);
+
+/** Name of a component: "ux".."rz"; with rigid != 0 "tx".."rz". NULL if out of range. */
+FLEXINV_API const char *flexinv_component_name(int component, int rigid);
+/**@}*/
+
+/** @name Settings */
+/**@{*/
+/** Fill s with the defaults (FLEXINV_DEFAULT_*). Must be called before use. */
+FLEXINV_API void flexinv_settings_default(flexinv_settings *s);
+/**@}*/
+
+/** Describe a dense n x n column-major matrix (both triangles stored). */
+FLEXINV_API flexinv_matrix flexinv_matrix_dense(flexinv_int n, const double *values);
+
+/** @name Lifecycle */
+/**@{*/
+/**
+ * Validate the model and settings, copy what is kept, build the index maps
+ * and the rigid-body map R, and run the rigid-body check.
+ *
+ * @param[out] ctx      the new context, or NULL on failure (nothing leaks)
+ * @param[in]  model    the body; its arrays may be freed after the call
+ * @param[in]  settings settings (NULL for defaults)
+ * @param[out] info     may be NULL; filled with status, message, t_setup, rigid_check
+ * @return FLEXINV_OK, FLEXINV_E_NULL, FLEXINV_E_DIM, FLEXINV_E_NOT_FINITE,
+ *         FLEXINV_E_NOT_SYMMETRIC, FLEXINV_E_SETTINGS, FLEXINV_E_LAYOUT,
+ *         FLEXINV_E_BOUNDARY, FLEXINV_E_NOT_PSD, FLEXINV_E_TOO_MANY_MODES,
+ *         FLEXINV_E_NOMEM, FLEXINV_E_OVERFLOW, FLEXINV_E_BACKEND_UNAVAILABLE,
+ *         FLEXINV_E_CANCELLED.
+ */
+FLEXINV_API flexinv_status flexinv_create(flexinv_ctx **ctx, const flexinv_model *model,
+                                          const flexinv_settings *settings, flexinv_info *info);
+
+/**
+ * Compute the outputs asked for in the settings. On failure the previous
+ * result (if any) stays valid and unchanged.
+ *
+ * @return FLEXINV_OK, FLEXINV_E_NULL, FLEXINV_E_UNDERCONSTRAINED,
+ *         FLEXINV_E_TOO_MANY_MODES, FLEXINV_E_NORMALIZATION, FLEXINV_E_NOT_POSDEF,
+ *         FLEXINV_E_NO_CONVERGENCE, FLEXINV_E_NOMEM, FLEXINV_E_OVERFLOW,
+ *         FLEXINV_E_BACKEND_UNAVAILABLE, FLEXINV_E_BACKEND_FAILED, FLEXINV_E_CANCELLED.
+ */
+FLEXINV_API flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info);
+
+/**
+ * Replace the settings of a context. The allocator, sym_tol, psd_tol and
+ * check_psd are fixed at create; differing values give FLEXINV_E_SETTINGS.
+ * On failure the context keeps its settings.
+ */
+FLEXINV_API flexinv_status flexinv_update_settings(flexinv_ctx *ctx,
+                                                   const flexinv_settings *settings,
+                                                   flexinv_info *info);
+
+/** The current result, or NULL before the first successful compute. */
+FLEXINV_API const flexinv_result *flexinv_get_result(const flexinv_ctx *ctx);
+
+/** Free the context and everything it owns. Accepts NULL. */
+FLEXINV_API void flexinv_destroy(flexinv_ctx *ctx);
+/**@}*/
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* FLEXINV_H */

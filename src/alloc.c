@@ -1,0 +1,81 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Tracked allocation through the caller's hooks. Each block carries a small
+ * header with its size so that the context knows its live and peak bytes
+ * exactly; sizes are overflow-checked before any call reaches the hooks.
+ */
+#include "internal.h"
+
+#include <stdlib.h>
+
+/* Header size keeps the payload aligned for double and long double. */
+#define HDR 16
+
+int flexinv_i_mul_size(size_t a, size_t b, size_t *out)
+{
+    if (a != 0 && b > (size_t)-1 / a) {
+        return 0;
+    }
+    *out = a * b;
+    return 1;
+}
+
+void *flexinv_i_alloc(flexinv_i_mem *mem, size_t bytes)
+{
+    if (bytes > (size_t)-1 - HDR) {
+        return NULL;
+    }
+    size_t total = bytes + HDR;
+    unsigned char *p = mem->al.alloc ? (unsigned char *)mem->al.alloc(mem->al.user, total)
+                                     : (unsigned char *)malloc(total);
+    if (!p) {
+        return NULL;
+    }
+    *(size_t *)p = bytes;
+    mem->now += bytes;
+    if (mem->now > mem->peak) {
+        mem->peak = mem->now;
+    }
+    return p + HDR;
+}
+
+void *flexinv_i_calloc(flexinv_i_mem *mem, size_t count, size_t size)
+{
+    size_t bytes;
+    if (!flexinv_i_mul_size(count, size, &bytes)) {
+        return NULL;
+    }
+    unsigned char *p = (unsigned char *)flexinv_i_alloc(mem, bytes);
+    if (p) {
+        for (size_t i = 0; i < bytes; i++) {
+            p[i] = 0;
+        }
+    }
+    return p;
+}
+
+void flexinv_i_free(flexinv_i_mem *mem, void *ptr)
+{
+    if (!ptr) {
+        return;
+    }
+    unsigned char *p = (unsigned char *)ptr - HDR;
+    mem->now -= *(size_t *)p;
+    if (mem->al.free) {
+        mem->al.free(mem->al.user, p);
+    } else {
+        free(p);
+    }
+}
+
+double *flexinv_i_alloc_mat(flexinv_i_mem *mem, flexinv_int a, flexinv_int b)
+{
+    size_t cnt, bytes;
+    if (a < 0 || b < 0 || !flexinv_i_mul_size((size_t)a, (size_t)b, &cnt) ||
+        !flexinv_i_mul_size(cnt, sizeof(double), &bytes)) {
+        return NULL;
+    }
+    /* A zero-sized request still returns a unique pointer, so NULL always
+     * means failure. */
+    return (double *)flexinv_i_alloc(mem, bytes ? bytes : sizeof(double));
+}

@@ -1,0 +1,176 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The invariant products of the congruence T^T M T with T = [R Phi_full],
+ * and K_ff = Phi^T K_II Phi, for a computed or caller basis; mode
+ * normalisation with deterministic signs; and the propagated first-order
+ * bounds on M_of and M_ff.
+ *
+ * M_of = R^T M Phi_full = ((M R)(I,:))^T Phi, since Phi_full is zero on the
+ * boundary; (M R)(I,:) is formed once at create. M_ff and K_ff use the
+ * double-double products M_II Phi and K_II Phi, so that K_ff = diag(lambda)
+ * M_ff holds to the accuracy of lambda even for stiff K.
+ */
+#include "internal.h"
+#include "lapack_decl.h"
+
+#include <float.h>
+#include <math.h>
+
+/* Index of the largest |x_i|; ties within a relative 1e-8 go to the lowest
+ * index, so that symmetric meshes give the same sign on every platform. */
+static flexinv_int max_index(const double *x, flexinv_int n)
+{
+    double amax = 0.0;
+    for (flexinv_int i = 0; i < n; i++) {
+        amax = fmax(amax, fabs(x[i]));
+    }
+    for (flexinv_int i = 0; i < n; i++) {
+        if (fabs(x[i]) >= (1.0 - 1e-8) * amax) {
+            return i;
+        }
+    }
+    return 0;
+}
+
+static flexinv_int interior_index(const flexinv_ctx *ctx, flexinv_int g)
+{
+    flexinv_int lo = 0, hi = ctx->n_i - 1;
+    while (lo <= hi) {
+        flexinv_int mid = lo + (hi - lo) / 2;
+        if (ctx->interior[mid] == g) {
+            return mid;
+        }
+        if (ctx->interior[mid] < g) {
+            lo = mid + 1;
+        } else {
+            hi = mid - 1;
+        }
+    }
+    return -1;
+}
+
+/* Scale factors c_j and the normalisation dof t_j of each mode. */
+flexinv_status flexinv_i_normalize(const flexinv_ctx *ctx, flexinv_i_modes *md, double *c,
+                                   flexinv_int *t, flexinv_info *info)
+{
+    const flexinv_int n = ctx->n_i;
+    flexinv_int tdof = -1;
+    if (ctx->set.normalization == FLEXINV_NORM_DOF) {
+        tdof = interior_index(ctx, ctx->set.norm_node * ctx->ndpn +
+                                       ctx->slot[ctx->set.norm_component]);
+    }
+    for (flexinv_int j = 0; j < md->m; j++) {
+        double *x = md->X + j * n;
+        flexinv_int imax = max_index(x, n);
+        double xmx = flexinv_i_dot_dd(n, x, md->MXhi + j * n, md->MXlo + j * n);
+        switch (ctx->set.normalization) {
+        case FLEXINV_NORM_DOF:
+            if (!(fabs(x[tdof]) > 1e-8 * fabs(x[imax]))) {
+                return flexinv_i_fail(info, FLEXINV_E_NORMALIZATION,
+                                      "mode %lld is zero at node %lld %s (|value| %.2g of its max): "
+                                      "normalise at another dof",
+                                      (long long)j, (long long)ctx->set.norm_node,
+                                      flexinv_component_name(ctx->set.norm_component, 0),
+                                      fabs(x[tdof]) / fabs(x[imax]));
+            }
+            t[j] = tdof;
+            c[j] = 1.0 / x[tdof];
+            break;
+        case FLEXINV_NORM_MAX:
+            t[j] = imax;
+            c[j] = 1.0 / x[imax];
+            break;
+        default:
+            t[j] = -1;
+            c[j] = (x[imax] < 0.0 ? -1.0 : 1.0) / sqrt(xmx);
+            break;
+        }
+    }
+    return FLEXINV_OK;
+}
+
+/* Scale X, its products, in place by c. */
+void flexinv_i_scale_modes(flexinv_int n, flexinv_i_modes *md, const double *c)
+{
+    double *arr[5] = {md->X, md->KXhi, md->KXlo, md->MXhi, md->MXlo};
+    for (flexinv_int j = 0; j < md->m; j++) {
+        for (int a = 0; a < 5; a++) {
+            for (flexinv_int i = 0; i < n; i++) {
+                arr[a][i + j * n] *= c[j];
+            }
+        }
+    }
+}
+
+/* M_ff or K_ff (m x m) from the dd products, symmetrised. */
+void flexinv_i_project(flexinv_int n, flexinv_int m, const double *X, const double *Yhi,
+                       const double *Ylo, double *P)
+{
+    for (flexinv_int j = 0; j < m; j++) {
+        for (flexinv_int i = 0; i <= j; i++) {
+            double a = flexinv_i_dot_dd(n, X + i * n, Yhi + j * n, Ylo + j * n);
+            double b = flexinv_i_dot_dd(n, X + j * n, Yhi + i * n, Ylo + i * n);
+            P[i + j * m] = P[j + i * m] = 0.5 * (a + b);
+        }
+    }
+}
+
+/* M_of = (M R)(I,:)^T X. */
+void flexinv_i_coupling(const flexinv_ctx *ctx, const double *X, flexinv_int m, double *Mof)
+{
+    if (ctx->r == 0 || m == 0) {
+        return;
+    }
+    if (ctx->n_i == 0) {
+        for (flexinv_int i = 0; i < ctx->r * m; i++) {
+            Mof[i] = 0.0;
+        }
+        return;
+    }
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)ctx->r, (int)m, (int)ctx->n_i, 1.0,
+                ctx->MR_i, (int)ctx->n_i, X, (int)ctx->n_i, 0.0, Mof, (int)ctx->r);
+}
+
+/* First-order bounds on the M_of columns and the M_ff diagonal of the
+ * normalised modes. delta y has norm <= angle ||y||, ||y||^2 = x^T K x;
+ * M_of moves by (L^-1 S (M R)_I)^T delta y; the scale 1/x_t moves by
+ * sqrt((K^-1)_tt) ||delta y|| / |x_t|; the M-component of delta x along x
+ * is second order (delta y is K- and M-orthogonal to y at first order). */
+flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_dense_solver *sv,
+                                const flexinv_i_modes *md, const flexinv_int *t,
+                                const double *Mof, const double *Mff, double *Mof_b,
+                                double *Mff_b)
+{
+    const flexinv_int n = ctx->n_i, r = ctx->r;
+    double zf = 0.0;
+    flexinv_status st;
+    if (Mof && r > 0 && (st = flexinv_i_dense_kinv_quad(ctx, sv, ctx->MR_i, r, &zf)) != FLEXINV_OK) {
+        return st;
+    }
+    double kinv_tt = 0.0;
+    flexinv_int t_prev = -1;
+    for (flexinv_int j = 0; j < md->m; j++) {
+        double ynorm = sqrt(fmax(md->ynorm_sq[j], 0.0));
+        double dy = md->angle_bound[j] * ynorm;
+        double scale = 0.0;
+        if (t[j] >= 0) {
+            if (t[j] != t_prev &&
+                (st = flexinv_i_dense_kinv_diag(ctx, sv, t[j], &kinv_tt)) != FLEXINV_OK) {
+                return st;
+            }
+            t_prev = t[j];
+            scale = sqrt(kinv_tt) * dy / fabs(md->X[t[j] + j * n]);
+        }
+        double mff = Mff[j + j * md->m];
+        if (Mof) {
+            double colnorm = 0.0;
+            for (flexinv_int i = 0; i < r; i++) {
+                colnorm += Mof[i + j * r] * Mof[i + j * r];
+            }
+            colnorm = sqrt(colnorm);
+            Mof_b[j] = sqrt(zf) * dy + colnorm * scale + 4.0 * DBL_EPSILON * colnorm;
+        }
+        Mff_b[j] = 2.0 * mff * scale + dy * dy * md->mu_max + 4.0 * DBL_EPSILON * mff;
+    }
+    return FLEXINV_OK;
+}

@@ -1,0 +1,185 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Rigid-body map R (N x r) from coordinates and dof layout, the rigid-body
+ * check ||K R|| / (||K|| ||R||), and the products that depend only on R:
+ * (M R)(I,:) for the coupling M_of and I_o = R^T M R.
+ *
+ * For node k at offset d = x_k - p from the origin, a rigid motion with
+ * translation t and small rotation theta displaces the node by
+ * t + theta x d and rotates it by theta. The rigid components kept are the
+ * translations present in the layout and the rotations about axes a for
+ * which the rotation dof about a is present or two translations
+ * perpendicular to a are (DESIGN.md section 1).
+ * Cost: O(N^2 r) for K R and M R (dense); workspace N x r.
+ */
+#include "internal.h"
+#include "lapack_decl.h"
+
+#include <math.h>
+
+/* Displacement of component c under unit rigid motion j at offset d. */
+static double rigid_entry(int c, int j, const double d[3])
+{
+    if (c < 3) {
+        if (j < 3) {
+            return c == j ? 1.0 : 0.0;
+        }
+        /* (e_a x d)_c for rotation about axis a = j - 3. */
+        int a = j - 3;
+        int c1 = (a + 1) % 3, c2 = (a + 2) % 3;
+        if (c == c1) {
+            return -d[c2];
+        }
+        if (c == c2) {
+            return d[c1];
+        }
+        return 0.0;
+    }
+    return (j >= 3 && c == j) ? 1.0 : 0.0;
+}
+
+flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info)
+{
+    const flexinv_int n = ctx->n;
+    int r = 0;
+    for (int c = 0; c < 3; c++) {
+        if (ctx->slot[c] >= 0) {
+            ctx->rigid[r++] = c;
+        }
+    }
+    for (int a = 0; a < 3; a++) {
+        int t1 = (a + 1) % 3, t2 = (a + 2) % 3;
+        if (ctx->slot[3 + a] >= 0 || (ctx->slot[t1] >= 0 && ctx->slot[t2] >= 0)) {
+            ctx->rigid[r++] = 3 + a;
+        }
+    }
+    ctx->r = r;
+    ctx->R = flexinv_i_alloc_mat(&ctx->mem, n, r);
+    double *W = flexinv_i_alloc_mat(&ctx->mem, n, r);
+    ctx->MR_i = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, r);
+    ctx->I_o = flexinv_i_alloc_mat(&ctx->mem, r, r);
+    if (!ctx->R || !W || !ctx->MR_i || !ctx->I_o) {
+        flexinv_i_free(&ctx->mem, W);
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for R (%lld x %d)", (long long)n,
+                              r);
+    }
+    for (flexinv_int node = 0; node < ctx->n_nodes; node++) {
+        double d[3];
+        for (int x = 0; x < 3; x++) {
+            d[x] = ctx->coords[3 * node + x] - ctx->origin[x];
+        }
+        for (int s = 0; s < ctx->ndpn; s++) {
+            flexinv_int row = node * ctx->ndpn + s;
+            for (int j = 0; j < r; j++) {
+                ctx->R[row + j * n] = rigid_entry(ctx->comp[s], ctx->rigid[j], d);
+            }
+        }
+    }
+    if (n > INT32_MAX || (r > 0 && !FLEXINV_LAPACK_INT_OK(n))) {
+        flexinv_i_free(&ctx->mem, W);
+        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "N = %lld exceeds the BLAS integer",
+                              (long long)n);
+    }
+    const int in = (int)n;
+
+    /* Rigid-body check with Frobenius norms. */
+    double knorm = 0.0, rnorm = 0.0, krnorm = 0.0;
+    for (size_t i = 0; i < (size_t)n * (size_t)n; i++) {
+        knorm += ctx->K[i] * ctx->K[i];
+    }
+    if (r > 0) {
+        cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, in, r, 1.0, ctx->K, in, ctx->R, in, 0.0,
+                    W, in);
+        for (size_t i = 0; i < (size_t)n * (size_t)r; i++) {
+            rnorm += ctx->R[i] * ctx->R[i];
+            krnorm += W[i] * W[i];
+        }
+    }
+    ctx->rigid_check = (knorm > 0.0 && rnorm > 0.0) ? sqrt(krnorm / (knorm * rnorm)) : 0.0;
+    if (ctx->rigid_check > ctx->set.rigid_tol) {
+        ctx->setup_warnings |= FLEXINV_W_RIGID_CHECK;
+        flexinv_i_log(ctx, FLEXINV_LOG_WARN,
+                      "rigid-body check ||K R||/(||K|| ||R||) = %.3g: coordinates, dof order or "
+                      "units may not match K",
+                      ctx->rigid_check);
+    }
+
+    /* M R once: its boundary and interior rows give I_o and M_of. */
+    if (r > 0) {
+        cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, in, r, 1.0, ctx->M, in, ctx->R, in, 0.0,
+                    W, in);
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, r, r, in, 1.0, ctx->R, in, W, in, 0.0,
+                    ctx->I_o, r);
+        /* Exact symmetry of the reported I_o. */
+        for (int j = 0; j < r; j++) {
+            for (int i = j + 1; i < r; i++) {
+                double s = 0.5 * (ctx->I_o[i + j * r] + ctx->I_o[j + i * r]);
+                ctx->I_o[i + j * r] = s;
+                ctx->I_o[j + i * r] = s;
+            }
+        }
+        for (flexinv_int i = 0; i < ctx->n_i; i++) {
+            for (int j = 0; j < r; j++) {
+                ctx->MR_i[i + j * ctx->n_i] = W[ctx->interior[i] + j * n];
+            }
+        }
+    }
+    flexinv_i_free(&ctx->mem, W);
+    return FLEXINV_OK;
+}
+
+/* The boundary fixes the rigid motion when the rows of R at the boundary
+ * dofs have full column rank. If they do not and K annihilates R (a
+ * free-free K), the unfixed rigid motion is a null vector of K_II. The
+ * test runs on column-normalised R_B (Gram matrix eigenvalues, r <= 6). */
+flexinv_status flexinv_i_check_boundary(const flexinv_ctx *ctx, flexinv_info *info)
+{
+    const int r = (int)ctx->r;
+    if (r == 0 || ctx->rigid_check > ctx->set.rigid_tol) {
+        return FLEXINV_OK; /* grounded or inconsistent K: let the factorization decide */
+    }
+    double G[36] = {0}, nrm[6] = {0};
+    for (flexinv_int node = 0; node < ctx->n_nodes; node++) {
+        if (!ctx->is_bnode[node]) {
+            continue;
+        }
+        for (int s = 0; s < ctx->ndpn; s++) {
+            const double *row = ctx->R + node * ctx->ndpn + s;
+            for (int a = 0; a < r; a++) {
+                for (int b = 0; b < r; b++) {
+                    G[a + 6 * b] += row[a * ctx->n] * row[b * ctx->n];
+                }
+            }
+        }
+    }
+    for (int a = 0; a < r; a++) {
+        nrm[a] = sqrt(G[a + 6 * a]);
+        if (nrm[a] == 0.0) {
+            return flexinv_i_fail(info, FLEXINV_E_UNDERCONSTRAINED,
+                                  "the boundary does not fix rigid component %s (K_II singular): "
+                                  "clamp more dofs or nodes off its axis",
+                                  flexinv_component_name(ctx->rigid[a], 1));
+        }
+    }
+    for (int a = 0; a < r; a++) {
+        for (int b = 0; b < r; b++) {
+            G[a + 6 * b] /= nrm[a] * nrm[b];
+        }
+    }
+    lapack_int lr = r, ld = 6, lw = 64, linfo = 0;
+    double ev[6], work[64];
+    LAPACK_dsyev("V", "L", &lr, G, &ld, ev, work, &lw, &linfo);
+    if (linfo == 0 && ev[0] < 1e-16 * ev[r - 1]) {
+        int worst = 0;
+        for (int a = 1; a < r; a++) {
+            if (fabs(G[a]) > fabs(G[worst])) {
+                worst = a;
+            }
+        }
+        return flexinv_i_fail(info, FLEXINV_E_UNDERCONSTRAINED,
+                              "the boundary fixes only %d of %d rigid components (%s free, K_II "
+                              "singular): clamp more dofs or non-collinear nodes",
+                              r - 1, r, flexinv_component_name(ctx->rigid[worst], 1));
+    }
+    return FLEXINV_OK;
+}

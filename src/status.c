@@ -1,0 +1,105 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Meta entry points (version, capabilities, status text, component names),
+ * message formatting, the monotonic clock, and the log/cancel hooks.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "internal.h"
+
+#include <stdio.h>
+#include <time.h>
+
+#define STR2(x) #x
+#define STR(x) STR2(x)
+
+const char *flexinv_version(void)
+{
+    return STR(FLEXINV_VERSION_MAJOR) "." STR(FLEXINV_VERSION_MINOR) "." STR(
+        FLEXINV_VERSION_PATCH);
+}
+
+unsigned flexinv_capabilities(void)
+{
+    unsigned caps = FLEXINV_CAP_DENSE;
+#ifdef FLEXINV_HAVE_SPARSE
+    caps |= FLEXINV_CAP_SPARSE;
+#endif
+    return caps;
+}
+
+static const char *const status_text[FLEXINV_STATUS_COUNT_] = {
+    "success",
+    "a required pointer is NULL",
+    "a size is zero, negative or inconsistent",
+    "NaN or Inf in the input",
+    "matrix not symmetric",
+    "invalid settings",
+    "unknown or repeated component in the dof layout",
+    "invalid boundary set",
+    "mass matrix not positive semidefinite",
+    "K_II singular: the boundary does not fix the rigid-body motion",
+    "more modes requested than the interior can provide",
+    "a mode cannot be normalised as asked",
+    "eigensolver did not converge",
+    "out of memory",
+    "size overflow",
+    "backend or matrix kind not available in this build",
+    "backend failed",
+    "cancelled",
+    "M_II not positive definite (needed by the chosen method)",
+};
+
+const char *flexinv_strerror(int status)
+{
+    if (status < 0 || status >= FLEXINV_STATUS_COUNT_) {
+        return "unknown status";
+    }
+    return status_text[status];
+}
+
+const char *flexinv_component_name(int component, int rigid)
+{
+    static const char *const u[6] = {"ux", "uy", "uz", "rx", "ry", "rz"};
+    static const char *const t[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+    if (component < 0 || component > 5) {
+        return NULL;
+    }
+    return rigid ? t[component] : u[component];
+}
+
+flexinv_status flexinv_i_fail(flexinv_info *info, flexinv_status st, const char *fmt, ...)
+{
+    if (info) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(info->message, sizeof info->message, fmt, ap);
+        va_end(ap);
+        info->status = st;
+    }
+    return st;
+}
+
+double flexinv_i_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void flexinv_i_log(const flexinv_ctx *ctx, int level, const char *fmt, ...)
+{
+    if (!ctx->set.log_fn || level > ctx->set.log_level) {
+        return;
+    }
+    char buf[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    ctx->set.log_fn(ctx->set.user, level, buf);
+}
+
+int flexinv_i_cancelled(const flexinv_ctx *ctx)
+{
+    return ctx->set.cancel_fn && ctx->set.cancel_fn(ctx->set.user);
+}

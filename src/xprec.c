@@ -1,0 +1,132 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Extended-precision kernels on the compressed symmetric operator.
+ *
+ * Products K x of a stiff K with a smooth mode x cancel heavily: K x is
+ * about lambda M x, far below |K| |x|. Accumulating in double-double (the
+ * Dot2 algorithm of Ogita, Rump and Oishi, SIAM J. Sci. Comput. 26 (2005),
+ * error-free TwoSum and FMA-based TwoProduct) gives results as accurate as
+ * if computed in twice the working precision, which is what the residuals
+ * and Rayleigh quotients of the refinement need. The matrices are stored
+ * compressed with exact zeros dropped, so the cost is O(nnz k), not
+ * O(N^2 k), for FE matrices passed dense.
+ *
+ * This file must be compiled without floating-point contraction or
+ * reassociation (the CMake build sets -ffp-contract=off).
+ */
+#include "internal.h"
+
+#include <math.h>
+
+static inline void two_sum(double a, double b, double *s, double *e)
+{
+    double x = a + b;
+    double z = x - a;
+    *e = (a - (x - z)) + (b - z);
+    *s = x;
+}
+
+static inline void two_prod(double a, double b, double *p, double *e)
+{
+    double x = a * b;
+    *e = fma(a, b, -x);
+    *p = x;
+}
+
+flexinv_status flexinv_i_csc_from_dense(flexinv_i_mem *mem, const double *A, flexinv_int N,
+                                        const flexinv_int *idx, flexinv_int n, flexinv_i_csc *out)
+{
+    out->n = n;
+    out->colptr = NULL;
+    out->rowind = NULL;
+    out->val = NULL;
+    size_t nnz = 0;
+    double fro = 0.0;
+    for (flexinv_int j = 0; j < n; j++) {
+        const double *col = A + (size_t)idx[j] * (size_t)N;
+        for (flexinv_int i = 0; i < n; i++) {
+            double v = col[idx[i]];
+            if (v != 0.0) {
+                nnz++;
+                fro += v * v;
+            }
+        }
+    }
+    out->fro = sqrt(fro);
+    out->colptr = (flexinv_int *)flexinv_i_calloc(mem, (size_t)n + 1, sizeof(flexinv_int));
+    out->rowind = (flexinv_int *)flexinv_i_calloc(mem, nnz ? nnz : 1, sizeof(flexinv_int));
+    out->val = (double *)flexinv_i_calloc(mem, nnz ? nnz : 1, sizeof(double));
+    if (!out->colptr || !out->rowind || !out->val) {
+        flexinv_i_csc_free(mem, out);
+        return FLEXINV_E_NOMEM;
+    }
+    size_t p = 0;
+    for (flexinv_int j = 0; j < n; j++) {
+        const double *col = A + (size_t)idx[j] * (size_t)N;
+        out->colptr[j] = (flexinv_int)p;
+        for (flexinv_int i = 0; i < n; i++) {
+            double v = col[idx[i]];
+            if (v != 0.0) {
+                out->rowind[p] = i;
+                out->val[p++] = v;
+            }
+        }
+    }
+    out->colptr[n] = (flexinv_int)p;
+    return FLEXINV_OK;
+}
+
+void flexinv_i_csc_free(flexinv_i_mem *mem, flexinv_i_csc *a)
+{
+    flexinv_i_free(mem, a->colptr);
+    flexinv_i_free(mem, a->rowind);
+    flexinv_i_free(mem, a->val);
+    a->colptr = NULL;
+    a->rowind = NULL;
+    a->val = NULL;
+}
+
+void flexinv_i_matvec_dd(const flexinv_i_csc *A, const double *X, flexinv_int k, double *Yhi,
+                         double *Ylo)
+{
+    const flexinv_int n = A->n;
+    for (flexinv_int c = 0; c < k; c++) {
+        const double *x = X + (size_t)c * (size_t)n;
+        double *yh = Yhi + (size_t)c * (size_t)n;
+        double *yl = Ylo + (size_t)c * (size_t)n;
+        /* A is symmetric, so row i is column i: contiguous access. */
+        for (flexinv_int i = 0; i < n; i++) {
+            double s = 0.0, t = 0.0;
+            for (flexinv_int p = A->colptr[i]; p < A->colptr[i + 1]; p++) {
+                double h, r, q;
+                two_prod(A->val[p], x[A->rowind[p]], &h, &r);
+                two_sum(s, h, &s, &q);
+                t += q + r;
+            }
+            two_sum(s, t, &yh[i], &yl[i]);
+        }
+    }
+}
+
+double flexinv_i_dot_dd(flexinv_int n, const double *x, const double *yhi, const double *ylo)
+{
+    double s = 0.0, t = 0.0;
+    for (flexinv_int i = 0; i < n; i++) {
+        double h, r, q;
+        two_prod(x[i], yhi[i], &h, &r);
+        two_sum(s, h, &s, &q);
+        t += q + r + x[i] * ylo[i];
+    }
+    return s + t;
+}
+
+void flexinv_i_residual_dd(flexinv_int n, const double *ahi, const double *alo, double t,
+                           const double *bhi, const double *blo, double *r)
+{
+    for (flexinv_int i = 0; i < n; i++) {
+        double p, e, s, f;
+        two_prod(t, bhi[i], &p, &e);
+        two_sum(ahi[i], -p, &s, &f);
+        r[i] = s + (f + (alo[i] - e - t * blo[i]));
+    }
+}
