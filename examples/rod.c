@@ -185,7 +185,8 @@ static int convergence(int m, int lumped)
         }
         printf("%7d %8d %11.4g %11.3e %11.3e %11.3e", n, reps, t, e[0], e[1], e[2]);
         for (int j = 0; j < 3; j++) {
-            if (prev_n) {
+            /* An order means nothing once the error is at rounding level. */
+            if (prev_n && e[j] > 1e-13 && prev[j] > 1e-13) {
                 printf(" %7.2f", log(prev[j] / e[j]) / log((double)n / prev_n));
             } else {
                 printf(" %7s", "-");

@@ -227,7 +227,7 @@ flexinv_status flexinv_i_dense_modes(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
     sv->S = flexinv_i_alloc_mat(mem, n, 1);
     C = flexinv_i_alloc_mat(mem, n, n);
     Z = flexinv_i_alloc_mat(mem, n, k);
-    w = flexinv_i_alloc_mat(mem, n, 1);
+    w = flexinv_i_alloc_mat(mem, 3 * n, 1); /* also dpocon's 3n workspace */
     iwork = (lapack_int *)flexinv_i_alloc(mem, sizeof(lapack_int) * (10 * (size_t)n + 10));
     if (!sv->L || !sv->S || !C || !Z || !w || !iwork) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the dense eigensolver (n = %lld)",
@@ -267,7 +267,7 @@ flexinv_status flexinv_i_dense_modes(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
         goto done;
     }
     double rcond = 0.0;
-    LAPACK_dpocon("L", &ln, sv->L, &ln, &anorm, &rcond, C, iwork, &linfo);
+    LAPACK_dpocon("L", &ln, sv->L, &ln, &anorm, &rcond, w, iwork, &linfo);
     out->cond_K = rcond > 0.0 ? 1.0 / rcond : INFINITY;
 
     /* Condition of the unscaled M_II (Inf when massless dofs make it singular). */
@@ -280,13 +280,7 @@ flexinv_status flexinv_i_dense_modes(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
     double mnorm = LAPACK_dlansy("1", "L", &ln, C, &ln, w);
     LAPACK_dpotrf("L", &ln, C, &ln, &linfo);
     if (linfo == 0) {
-        double *wk = flexinv_i_alloc_mat(mem, 3 * n, 1);
-        if (!wk) {
-            st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for dpocon");
-            goto done;
-        }
-        LAPACK_dpocon("L", &ln, C, &ln, &mnorm, &rcond, wk, iwork, &linfo);
-        flexinv_i_free(mem, wk);
+        LAPACK_dpocon("L", &ln, C, &ln, &mnorm, &rcond, w, iwork, &linfo);
         out->cond_M = rcond > 0.0 ? 1.0 / rcond : INFINITY;
     } else {
         out->cond_M = INFINITY;

@@ -142,8 +142,16 @@ static flexinv_status check_psd(flexinv_ctx *ctx, flexinv_info *info)
     LAPACK_dpotrf("L", &ln, W, &ln, &linfo);
     flexinv_status st = FLEXINV_OK;
     if (linfo != 0) {
+        /* ||M||_1 of a symmetric M is its largest column sum. */
+        double mnorm = 0.0;
+        for (flexinv_int j = 0; j < n; j++) {
+            double s = 0.0;
+            for (flexinv_int i = 0; i < n; i++) {
+                s += fabs(M[i + j * n]);
+            }
+            mnorm = fmax(mnorm, s);
+        }
         memcpy(W, M, sizeof(double) * (size_t)n * (size_t)n);
-        double mnorm = LAPACK_dlansy("1", "L", &ln, W, &ln, NULL);
         lapack_int *ipiv = (lapack_int *)flexinv_i_alloc(&ctx->mem, sizeof(lapack_int) * (size_t)n);
         double wq = 0.0;
         lapack_int lw = -1;

@@ -1,1 +1,32 @@
-add_test(NAME dummy COMMAND true)
+# Each tests/test_<area>.c is one CTest test.
+file(GLOB FLEXINV_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+foreach(src ${FLEXINV_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  set_target_properties(${name} PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${PROJECT_SOURCE_DIR}/examples)
+  target_link_libraries(${name} PRIVATE flexinv::flexinv m)
+  flexinv_target_flags(${name})
+  add_test(NAME ${name} COMMAND ${name})
+endforeach()
+
+# The examples run as smoke tests.
+if(FLEXINV_BUILD_EXAMPLES)
+  add_test(NAME example_rod COMMAND rod)
+  add_test(NAME example_rod_args COMMAND rod --elements 50 --modes 8 --lumped)
+endif()
+
+# A consumer program built against the installed package (CMake and pkg-config).
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBIN=${CMAKE_BINARY_DIR}
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
+
+# The whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer.
+if(FLEXINV_TEST_SANITIZERS)
+  add_test(NAME sanitizers
+    COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/sanitizers
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers.cmake)
+endif()
