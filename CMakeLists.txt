@@ -106,6 +106,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexinvConfig.cmake
 list(JOIN LAPACK_LIBRARIES " " FLEXINV_PC_LAPACK)
 list(JOIN BLAS_LIBRARIES " " FLEXINV_PC_BLAS)
 set(FLEXINV_PC_LIBS_PRIVATE "${FLEXINV_PC_LAPACK} ${FLEXINV_PC_BLAS} -lm")
+# Relocatable .pc: the prefix is found relative to the file itself.
+file(RELATIVE_PATH FLEXINV_PC_RELPREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
+     "${CMAKE_INSTALL_PREFIX}")
 configure_file(cmake/flexinv.pc.in ${CMAKE_CURRENT_BINARY_DIR}/flexinv.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexinv.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

@@ -1,0 +1,32 @@
+# Installs the build tree into a scratch prefix, then builds and runs a
+# consumer program with find_package(flexinv) (shared and static targets)
+# and with pkg-config. Run by CTest with -DSRC, -DBIN, -DWORK.
+file(REMOVE_RECURSE ${WORK})
+set(prefix ${WORK}/prefix)
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}")
+  endif()
+endfunction()
+run(${CMAKE_COMMAND} --install ${BIN} --prefix ${prefix})
+run(${CMAKE_COMMAND} -S ${SRC}/tests/consumer -B ${WORK}/cmake-build
+    -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release)
+run(${CMAKE_COMMAND} --build ${WORK}/cmake-build)
+run(${WORK}/cmake-build/consumer)
+run(${WORK}/cmake-build/consumer_static)
+
+find_program(PKG_CONFIG pkg-config REQUIRED)
+find_program(CC NAMES cc gcc REQUIRED)
+file(GLOB pcdir ${prefix}/lib*/pkgconfig ${prefix}/lib/*/pkgconfig)
+set(ENV{PKG_CONFIG_PATH} "${pcdir}")
+execute_process(COMMAND ${PKG_CONFIG} --cflags --libs flexinv
+                OUTPUT_VARIABLE flags OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "pkg-config does not find flexinv in ${pcdir}")
+endif()
+separate_arguments(flags UNIX_COMMAND "${flags}")
+run(${CC} ${SRC}/tests/consumer/consumer.c -o ${WORK}/consumer_pc ${flags} -lm)
+get_filename_component(libdir ${pcdir} DIRECTORY)
+set(ENV{LD_LIBRARY_PATH} "${libdir}")
+run(${WORK}/consumer_pc)

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Quick start on a fresh Debian 12 machine, as root:
+#   ./tools/quickstart.sh rod    install packages, build, run the rod example
+#   ./tools/quickstart.sh test   install packages, build, run the whole test suite
+#                                (Release with -Werror, plus ASan+UBSan inside it)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+what=${1:-}
+case "$what" in
+  rod|test) ;;
+  *) echo "usage: $0 rod|test" >&2; exit 2 ;;
+esac
+
+packages=(gcc make cmake pkg-config libblas-dev liblapack-dev liblapacke-dev libopenblas-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "quickstart: installing ${missing[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+build=build
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DFLEXINV_DEV_WERROR=ON \
+      -DFLEXINV_TEST_SANITIZERS=ON >"/tmp/flexinv-configure.log" 2>&1 || { cat /tmp/flexinv-configure.log; exit 1; }
+cmake --build "$build" -j"$(nproc)"
+
+if [ "$what" = rod ]; then
+  "./$build/examples/rod"
+else
+  ctest --test-dir "$build" --output-on-failure -j2
+fi
