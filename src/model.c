@@ -85,19 +85,27 @@ static flexinv_status copy_symmetric(const flexinv_matrix *A, const char *name, 
         double v = fabs(a[i]);
         amax = v > amax ? v : amax;
     }
-    for (flexinv_int j = 0; j < n; j++) {
-        for (flexinv_int i = j; i < n; i++) {
-            double aij = a[i + j * n], aji = a[j + i * n];
-            if (fabs(aij - aji) > tol * amax) {
-                return flexinv_i_fail(info, FLEXINV_E_NOT_SYMMETRIC,
-                                      "%s not symmetric: %s(%lld,%lld) = %.6g but %s(%lld,%lld) = "
-                                      "%.6g (sym_tol %.2g)",
-                                      name, name, (long long)i, (long long)j, aij, name,
-                                      (long long)j, (long long)i, aji, tol);
+    /* Tiled so that both a(i,j) and a(j,i) stream through the cache. */
+    const flexinv_int B = 64;
+    for (flexinv_int jb = 0; jb < n; jb += B) {
+        for (flexinv_int ib = jb; ib < n; ib += B) {
+            flexinv_int jend = jb + B < n ? jb + B : n, iend = ib + B < n ? ib + B : n;
+            for (flexinv_int j = jb; j < jend; j++) {
+                for (flexinv_int i = ib > j ? ib : j; i < iend; i++) {
+                    double aij = a[i + j * n], aji = a[j + i * n];
+                    if (fabs(aij - aji) > tol * amax) {
+                        return flexinv_i_fail(
+                            info, FLEXINV_E_NOT_SYMMETRIC,
+                            "%s not symmetric: %s(%lld,%lld) = %.6g but %s(%lld,%lld) = %.6g "
+                            "(sym_tol %.2g)",
+                            name, name, (long long)i, (long long)j, aij, name, (long long)j,
+                            (long long)i, aji, tol);
+                    }
+                    double s = 0.5 * (aij + aji);
+                    out[i + j * n] = s;
+                    out[j + i * n] = s;
+                }
             }
-            double s = 0.5 * (aij + aji);
-            out[i + j * n] = s;
-            out[j + i * n] = s;
         }
     }
     return FLEXINV_OK;

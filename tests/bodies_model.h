@@ -257,8 +257,10 @@ static inline void bm_hex_shape(const double xi[3], double N[8], double dN[8][3]
 }
 
 /* Jacobian J_ij = dx_i/dxi_j of an element with node coordinates X (8x3
- * rows), its determinant, and the interpolated point x(xi). */
-static inline double bm_hex_jacobian(const double X[8][3], const double N[8], const double dN[8][3],
+ * rows), its determinant, and the interpolated point x(xi). X and dN are
+ * only read (not const: ISO C before C2x does not convert double (*)[3]
+ * to const double (*)[3]). */
+static inline double bm_hex_jacobian(double X[8][3], const double N[8], double dN[8][3],
                                      double J[3][3], double x[3])
 {
     for (int i = 0; i < 3; i++) {
