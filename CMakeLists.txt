@@ -10,6 +10,8 @@ option(BUILD_SHARED_LIBS "Build flexinv as a shared library (the static one is a
 option(FLEXINV_DEV_ASAN "Compile with AddressSanitizer" OFF)
 option(FLEXINV_DEV_UBSAN "Compile with UndefinedBehaviorSanitizer" OFF)
 option(FLEXINV_DEV_WERROR "Treat warnings as errors" OFF)
+set(FLEXINV_WITH_SPARSE AUTO CACHE STRING "Sparse backend with CHOLMOD: AUTO, ON or OFF")
+set_property(CACHE FLEXINV_WITH_SPARSE PROPERTY STRINGS AUTO ON OFF)
 option(FLEXINV_TEST_SANITIZERS "Add a test that builds and runs the suite under ASan+UBSan" OFF)
 set(BLA_VENDOR "" CACHE STRING "BLAS vendor for FindBLAS (empty: OpenBLAS when present, else reference)")
 
@@ -32,9 +34,32 @@ message(STATUS "flexinv: BLAS = ${BLAS_LIBRARIES}")
 message(STATUS "flexinv: LAPACK = ${LAPACK_LIBRARIES}")
 find_library(FLEXINV_LIBM m)
 
+# CHOLMOD: Debian's SuiteSparse 5.x ships no CMake or pkg-config files, so
+# try a config package first (SuiteSparse >= 7), then find_path/find_library.
+set(FLEXINV_HAVE_SPARSE OFF)
+if(NOT FLEXINV_WITH_SPARSE STREQUAL "OFF")
+  find_package(CHOLMOD CONFIG QUIET)
+  if(TARGET SuiteSparse::CHOLMOD)
+    set(FLEXINV_CHOLMOD_LIBS SuiteSparse::CHOLMOD)
+    set(FLEXINV_HAVE_SPARSE ON)
+  else()
+    find_path(FLEXINV_CHOLMOD_INCLUDE cholmod.h PATH_SUFFIXES suitesparse)
+    find_library(FLEXINV_CHOLMOD_LIB cholmod)
+    if(FLEXINV_CHOLMOD_INCLUDE AND FLEXINV_CHOLMOD_LIB)
+      set(FLEXINV_CHOLMOD_LIBS ${FLEXINV_CHOLMOD_LIB})
+      set(FLEXINV_HAVE_SPARSE ON)
+    endif()
+  endif()
+  if(NOT FLEXINV_HAVE_SPARSE AND FLEXINV_WITH_SPARSE STREQUAL "ON")
+    message(FATAL_ERROR "FLEXINV_WITH_SPARSE=ON but CHOLMOD was not found (Debian: libsuitesparse-dev)")
+  endif()
+endif()
+message(STATUS "flexinv: FLEXINV_WITH_SPARSE = ${FLEXINV_WITH_SPARSE} (sparse backend: ${FLEXINV_HAVE_SPARSE})")
+
 set(FLEXINV_SOURCES
-  src/alloc.c src/status.c src/settings.c src/model.c src/rigid.c src/xprec.c
-  src/eig_dense.c src/invariants.c src/api.c)
+  src/alloc.c src/status.c src/settings.c src/sym.c src/model.c src/rigid.c src/xprec.c
+  src/factor.c src/factor_band.c src/eig_dense.c src/lanczos.c src/refine.c src/backend.c
+  src/invariants.c src/api.c src/factor_sparse.c)
 
 # Per-target warning and sanitizer flags (never global CMAKE_C_FLAGS).
 set(FLEXINV_WARN -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
@@ -64,6 +89,13 @@ function(flexinv_add_library name type)
            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
     PRIVATE ${FLEXINV_LAPACK_H} ${FLEXINV_CBLAS_H})
   target_compile_definitions(${name} PRIVATE FLEXINV_BUILDING)
+  if(FLEXINV_HAVE_SPARSE)
+    target_compile_definitions(${name} PRIVATE FLEXINV_HAVE_SPARSE)
+    target_link_libraries(${name} PRIVATE ${FLEXINV_CHOLMOD_LIBS})
+    if(FLEXINV_CHOLMOD_INCLUDE)
+      target_include_directories(${name} PRIVATE ${FLEXINV_CHOLMOD_INCLUDE})
+    endif()
+  endif()
   # The double-double kernels rely on exact IEEE operations.
   set_source_files_properties(src/xprec.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
   target_link_libraries(${name} PRIVATE ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
@@ -106,6 +138,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexinvConfig.cmake
 list(JOIN LAPACK_LIBRARIES " " FLEXINV_PC_LAPACK)
 list(JOIN BLAS_LIBRARIES " " FLEXINV_PC_BLAS)
 set(FLEXINV_PC_LIBS_PRIVATE "${FLEXINV_PC_LAPACK} ${FLEXINV_PC_BLAS} -lm")
+if(FLEXINV_HAVE_SPARSE)
+  string(APPEND FLEXINV_PC_LIBS_PRIVATE " -lcholmod")
+endif()
 # Relocatable .pc: the prefix is found relative to the file itself.
 file(RELATIVE_PATH FLEXINV_PC_RELPREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
      "${CMAKE_INSTALL_PREFIX}")

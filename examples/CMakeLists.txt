@@ -1,4 +1,4 @@
-foreach(ex rod)
+foreach(ex rod stability)
   add_executable(${ex} ${ex}.c)
   set_target_properties(${ex} PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
   target_link_libraries(${ex} PRIVATE flexinv::flexinv m)

@@ -117,7 +117,9 @@ enum {
     FLEXINV_W_RIGID_CHECK = 1u << 0,      /**< ||K R|| / (||K|| ||R||) above settings.rigid_tol */
     FLEXINV_W_ILL_CONDITIONED = 1u << 1,  /**< K_II nearly singular (cond estimate above 1e12) */
     FLEXINV_W_NOT_REFINED = 1u << 2,      /**< refinement stopped before the residual reached its floor */
-    FLEXINV_W_BASIS_NOT_ORTHOGONAL = 1u << 3 /**< caller basis far from M-orthogonal (info only) */
+    FLEXINV_W_BASIS_NOT_ORTHOGONAL = 1u << 3, /**< caller basis far from M-orthogonal (info only) */
+    FLEXINV_W_PSD_UNCHECKED = 1u << 4   /**< large sparse M not tested for semidefiniteness
+                                             (build without the sparse backend) */
 };
 
 /** Dof components of a node; also used to name rigid components
@@ -149,8 +151,10 @@ typedef enum flexinv_normalization {
 
 /** Eigen backends. */
 typedef enum flexinv_backend {
-    FLEXINV_BACKEND_AUTO = 0,  /**< choose by size and availability */
-    FLEXINV_BACKEND_DENSE = 1  /**< LAPACK, dense storage */
+    FLEXINV_BACKEND_AUTO = 0,   /**< choose by size, bandwidth and availability */
+    FLEXINV_BACKEND_DENSE = 1,  /**< LAPACK dense: dsygst + dsyevr (index range) */
+    FLEXINV_BACKEND_BANDED = 2, /**< LAPACK banded Cholesky (dpbtrf) + shift-invert Lanczos */
+    FLEXINV_BACKEND_SPARSE = 3  /**< CHOLMOD sparse Cholesky + shift-invert Lanczos (optional) */
 } flexinv_backend;
 
 /** Dense eigen methods. */
@@ -247,8 +251,10 @@ typedef struct flexinv_settings {
     int method;            /**< a flexinv_method; default FLEXINV_METHOD_ROBUST */
     double sym_tol;        /**< relative symmetry tolerance: |A_ij - A_ji| <= sym_tol max|A|;
                                 default 1e-10, range [0, 1) */
-    double psd_tol;        /**< negative eigenvalues of M down to -psd_tol ||M|| are taken as
-                                rounding; default 1e-12, range [0, 1) */
+    double psd_tol;        /**< M counts as positive semidefinite when M + psd_tol ||M||_1 I
+                                is positive definite, i.e. negative eigenvalues down to
+                                -psd_tol ||M|| are taken as rounding; 0 demands positive
+                                definite M (no massless dofs); default 1e-12, range [0, 1) */
     double rigid_tol;      /**< warning threshold of the rigid-body check; default 1e-8, > 0 */
     int max_refine;        /**< maximum refinement steps (robust method); default 30, 0..1000 */
     int check_psd;         /**< non-zero: check M is positive semidefinite at create
@@ -272,6 +278,10 @@ typedef struct flexinv_info {
     flexinv_int n_rigid;       /**< r */
     flexinv_int n_modes;       /**< m of the last compute */
     int refine_steps;          /**< refinement steps taken */
+    int lanczos_steps;         /**< Lanczos steps (banded and sparse backends) */
+    flexinv_int n_solves;      /**< vectors solved with the factor of K_II */
+    size_t factor_bytes;       /**< memory of the factor of K_II */
+    flexinv_int factor_nnz;    /**< entries of the factor (dense: n^2/2, banded: (kd+1) n) */
     double rigid_check;        /**< ||K R||_F / (||K||_F ||R||_F) */
     double max_rel_residual;   /**< max over modes of ||K v - lambda M v|| /
                                     ((||K|| + |lambda| ||M||) ||v||), Frobenius matrix norms */
@@ -280,7 +290,8 @@ typedef struct flexinv_info {
     double cond_K_II;          /**< 1-norm condition estimate of K_II (scaled), 0 if not computed */
     double cond_M_II;          /**< 1-norm condition estimate of M_II (Inf if singular), 0 if not computed */
     double t_setup;            /**< s, validation, copies and R (create) */
-    double t_eigen;            /**< s, eigensolve and refinement */
+    double t_factor;           /**< s, factorization of K_II (part of t_eigen) */
+    double t_eigen;            /**< s, factorization, eigensolve and refinement */
     double t_products;         /**< s, invariant products and normalisation */
     double t_diagnostics;      /**< s, residuals and bounds */
     double t_compute;          /**< s, the whole compute call */

@@ -30,8 +30,8 @@ static void info_begin(flexinv_info *info)
 static void ctx_free_all(flexinv_ctx *ctx)
 {
     flexinv_i_mem *mem = &ctx->mem;
-    flexinv_i_free(mem, ctx->M);
-    flexinv_i_free(mem, ctx->K);
+    flexinv_i_csc_free(mem, &ctx->Kii);
+    flexinv_i_csc_free(mem, &ctx->Mii);
     flexinv_i_free(mem, ctx->coords);
     flexinv_i_free(mem, ctx->is_bnode);
     flexinv_i_free(mem, ctx->interior);
@@ -86,8 +86,7 @@ flexinv_status flexinv_create(flexinv_ctx **out, const flexinv_model *model,
     ctx->mem = mem;
     ctx->set = s;
     if ((st = flexinv_i_model_setup(ctx, model, info)) != FLEXINV_OK ||
-        (st = flexinv_i_check_modes(ctx, &s, info)) != FLEXINV_OK ||
-        (st = flexinv_i_rigid_setup(ctx, info)) != FLEXINV_OK) {
+        (st = flexinv_i_check_modes(ctx, &s, info)) != FLEXINV_OK) {
         flexinv_destroy(ctx);
         return st;
     }
@@ -224,8 +223,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
     double *block = flexinv_i_alloc_mat(mem, (flexinv_int)count, 1);
     flexinv_i_modes md;
     memset(&md, 0, sizeof md);
-    flexinv_i_csc Kc = {0}, Mc = {0};
-    flexinv_i_dense_solver *sv = NULL;
+    flexinv_i_factor *fac = NULL;
     double *scratch = NULL, *Mff = NULL, *Kff = NULL, *cscale = NULL;
     flexinv_int *tdof = NULL;
     if (!block) {
@@ -260,18 +258,11 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         Kff = Mff + (size_t)m * m;
 
         double te = flexinv_i_now();
-        if (flexinv_i_csc_from_dense(mem, ctx->K, ctx->n, ctx->interior, n, &Kc) != FLEXINV_OK ||
-            flexinv_i_csc_from_dense(mem, ctx->M, ctx->n, ctx->interior, n, &Mc) != FLEXINV_OK) {
-            st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the compressed K_II, M_II");
-            goto done;
-        }
         if (eigen) {
             if ((st = flexinv_i_check_boundary(ctx, info)) != FLEXINV_OK) {
                 goto done;
             }
-            info->backend_used = FLEXINV_BACKEND_DENSE;
-            info->method_used = ctx->set.method;
-            if ((st = flexinv_i_dense_modes(ctx, &Kc, &Mc, m, &md, &sv, info)) != FLEXINV_OK) {
+            if ((st = flexinv_i_solve_modes(ctx, m, &md, &fac, info)) != FLEXINV_OK) {
                 goto done;
             }
             info->refine_steps = md.steps;
@@ -288,8 +279,8 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         } else {
             md.m = m;
             memcpy(md.X, ctx->basis, sizeof(double) * nm);
-            flexinv_i_matvec_dd(&Kc, md.X, m, md.KXhi, md.KXlo);
-            flexinv_i_matvec_dd(&Mc, md.X, m, md.MXhi, md.MXlo);
+            flexinv_i_matvec_dd(&ctx->Kii, md.X, m, md.KXhi, md.KXlo);
+            flexinv_i_matvec_dd(&ctx->Mii, md.X, m, md.MXhi, md.MXlo);
         }
         info->t_eigen = flexinv_i_now() - te;
         if (flexinv_i_cancelled(ctx)) {
@@ -350,7 +341,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
             memcpy((double *)res.lambda_bound, md.lambda_bound, sizeof(double) * (size_t)m);
             memcpy((double *)res.angle_bound, md.angle_bound, sizeof(double) * (size_t)m);
             /* M_of_bound only when M_of is asked for (NULL skips it). */
-            st = flexinv_i_bounds(ctx, sv, &md, tdof, res.M_of, Mff, (double *)res.M_of_bound,
+            st = flexinv_i_bounds(ctx, fac, &md, tdof, res.M_of, Mff, (double *)res.M_of_bound,
                                   (double *)res.M_ff_bound);
             if (st != FLEXINV_OK) {
                 st = flexinv_i_fail(info, st, "no memory for the error bounds");
@@ -377,9 +368,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
     }
 
 done:
-    flexinv_i_dense_free(ctx, sv);
-    flexinv_i_csc_free(mem, &Kc);
-    flexinv_i_csc_free(mem, &Mc);
+    flexinv_i_factor_free(fac);
     flexinv_i_free(mem, scratch);
     flexinv_i_free(mem, tdof);
     if (st != FLEXINV_OK) {

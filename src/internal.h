@@ -46,7 +46,7 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_fail(flexinv_info *info, flexinv_status 
                                              const char *fmt, ...) FLEXINV_PRINTF(3, 4);
 FLEXINV_HIDDEN double flexinv_i_now(void);
 
-/* ---- compressed symmetric operator (both triangles, zeros dropped) ------ */
+/* ---- symmetric matrices (sym.c): CSC, both triangles, rows sorted ------- */
 
 typedef struct flexinv_i_csc {
     flexinv_int n;
@@ -54,13 +54,31 @@ typedef struct flexinv_i_csc {
     flexinv_int *rowind; /* nnz */
     double *val;         /* nnz */
     double fro;          /* Frobenius norm */
+    double amax;         /* largest |entry| */
 } flexinv_i_csc;
 
-/* Submatrix A(idx, idx) of a dense symmetric column-major N x N array. */
-FLEXINV_HIDDEN flexinv_status flexinv_i_csc_from_dense(flexinv_i_mem *mem, const double *A,
-                                                       flexinv_int N, const flexinv_int *idx,
-                                                       flexinv_int n, flexinv_i_csc *out);
+/* Validated symmetric part of a dense n x n array or of CSC input. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_sym_from_dense(flexinv_i_mem *mem, const double *a,
+                                                       flexinv_int n, const char *name,
+                                                       double tol, flexinv_i_csc *out,
+                                                       flexinv_info *info);
+FLEXINV_HIDDEN flexinv_status flexinv_i_sym_from_csc(flexinv_i_mem *mem, const flexinv_matrix *A,
+                                                     const char *name, double tol,
+                                                     flexinv_i_csc *out, flexinv_info *info);
+/* A(idx, idx) for increasing idx. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_csc_sub(flexinv_i_mem *mem, const flexinv_i_csc *A,
+                                                const flexinv_int *idx, flexinv_int n,
+                                                flexinv_i_csc *out);
 FLEXINV_HIDDEN void flexinv_i_csc_free(flexinv_i_mem *mem, flexinv_i_csc *a);
+/* Y = A X, k columns, leading dimensions ldx, ldy. */
+FLEXINV_HIDDEN void flexinv_i_csc_matvec(const flexinv_i_csc *A, const double *X,
+                                         flexinv_int ldx, flexinv_int k, double *Y,
+                                         flexinv_int ldy);
+FLEXINV_HIDDEN flexinv_int flexinv_i_csc_bandwidth(const flexinv_i_csc *A);
+FLEXINV_HIDDEN int flexinv_i_csc_is_diagonal(const flexinv_i_csc *A);
+FLEXINV_HIDDEN double flexinv_i_csc_diag(const flexinv_i_csc *A, flexinv_int j);
+/* Dense n x n column-major copy (caller-sized). */
+FLEXINV_HIDDEN void flexinv_i_csc_to_dense(const flexinv_i_csc *A, double *D);
 
 /* ---- double-double kernels (xprec.c) ------------------------------------ */
 
@@ -91,7 +109,8 @@ struct flexinv_ctx {
     flexinv_int r;      /* rigid components */
     int rigid[6];       /* flexinv_component of each rigid column */
 
-    double *M, *K;          /* symmetric parts, N x N */
+    flexinv_i_csc Kii, Mii; /* K_II, M_II (symmetric parts of the input) */
+    int input_dense;        /* both matrices came in dense */
     double *coords;         /* 3 * n_nodes */
     double origin[3];
     unsigned char *is_bnode; /* n_nodes */
@@ -103,6 +122,7 @@ struct flexinv_ctx {
     flexinv_int n_basis;
 
     double rigid_check;
+    flexinv_int free_piece_dof; /* a dof of a piece K leaves free, or -1 */
     double t_setup;
     unsigned setup_warnings;
 
@@ -119,7 +139,15 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flex
 FLEXINV_HIDDEN flexinv_status flexinv_i_check_modes(const flexinv_ctx *ctx,
                                                     const flexinv_settings *s,
                                                     flexinv_info *info);
-FLEXINV_HIDDEN flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info);
+FLEXINV_HIDDEN flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, const flexinv_i_csc *Kf,
+                                                    const flexinv_i_csc *Mf, flexinv_info *info);
+/* PSD test of a large sparse M (factor_sparse.c; a warning without it). */
+FLEXINV_HIDDEN flexinv_status flexinv_i_sparse_psd(flexinv_ctx *ctx, const flexinv_i_csc *Mf,
+                                                   double delta, flexinv_info *info);
+/* Cholesky of the band of A + shift I (A's bandwidth kd): 0 on success,
+ * else the 1-based failing column; -1 when out of memory. */
+FLEXINV_HIDDEN flexinv_int flexinv_i_band_chol_test(flexinv_ctx *ctx, const flexinv_i_csc *A,
+                                                    double shift);
 FLEXINV_HIDDEN flexinv_status flexinv_i_check_boundary(const flexinv_ctx *ctx,
                                                         flexinv_info *info);
 FLEXINV_HIDDEN void flexinv_i_log(const flexinv_ctx *ctx, int level, const char *fmt, ...)
@@ -146,26 +174,78 @@ typedef struct flexinv_i_modes {
     unsigned warnings;
 } flexinv_i_modes;
 
-typedef struct flexinv_i_dense_solver flexinv_i_dense_solver;
+/* A factorization of the scaled stiffness S K_II S = P^T L L^T P with
+ * S = diag(K_II)^-1/2, so that K_II^-1 = S P^T L^-T L^-1 P S. */
+typedef struct flexinv_i_factor flexinv_i_factor;
+typedef struct flexinv_i_factor_ops {
+    const char *name;
+    /* V <- L^-1 P S V for k columns. */
+    flexinv_status (*half)(flexinv_i_factor *f, double *V, flexinv_int k);
+    /* V <- S P^T L^-T V for k columns. */
+    flexinv_status (*half_t)(flexinv_i_factor *f, double *V, flexinv_int k);
+    void (*destroy)(flexinv_i_factor *f);
+} flexinv_i_factor_ops;
 
-/* Factor the scaled K_II and find m modes by the chosen method. On success
- * *solver holds the factor for flexinv_i_dense_kinv_*; free it with
- * flexinv_i_dense_free. */
-FLEXINV_HIDDEN flexinv_status flexinv_i_dense_modes(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
-                                                    const flexinv_i_csc *Mc, flexinv_int m,
-                                                    flexinv_i_modes *out,
-                                                    flexinv_i_dense_solver **solver,
+struct flexinv_i_factor {
+    const flexinv_i_factor_ops *ops;
+    flexinv_i_mem *mem;
+    flexinv_int n;
+    double *S;    /* n */
+    void *impl;
+    double cond;  /* 1-norm condition estimate of S K_II S, 0 if not computed */
+    size_t bytes; /* memory held by the factor */
+    int backend;  /* flexinv_backend */
+    flexinv_int solves; /* vectors solved with, counted by half_t */
+};
+
+FLEXINV_HIDDEN void flexinv_i_factor_free(flexinv_i_factor *f);
+/* Common setup: allocates f and S from diag(K_II) (UNDERCONSTRAINED when a
+ * diagonal entry is not positive). */
+FLEXINV_HIDDEN flexinv_status flexinv_i_factor_new(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
+                                                   flexinv_i_factor **out, flexinv_info *info);
+FLEXINV_HIDDEN flexinv_status flexinv_i_factor_dense(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
+                                                     flexinv_i_factor **out, flexinv_info *info);
+/* f->cond from a 1-norm estimate, given ||S K_II S||_1. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_factor_cond(flexinv_i_factor *f, double anorm);
+/* The dense factor's lower triangle (n x n, column-major). */
+FLEXINV_HIDDEN const double *flexinv_i_factor_dense_L(const flexinv_i_factor *f);
+FLEXINV_HIDDEN flexinv_status flexinv_i_factor_band(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
+                                                    flexinv_int kd, flexinv_i_factor **out,
                                                     flexinv_info *info);
-/* ||L^-1 S V||_F^2 for an n_i x k block V: sum of v^T K_II^-1 v. */
-FLEXINV_HIDDEN flexinv_status flexinv_i_dense_kinv_quad(flexinv_ctx *ctx,
-                                                        flexinv_i_dense_solver *sv,
-                                                        const double *V, flexinv_int k,
-                                                        double *out);
-/* (K_II^-1)_tt. */
-FLEXINV_HIDDEN flexinv_status flexinv_i_dense_kinv_diag(flexinv_ctx *ctx,
-                                                        flexinv_i_dense_solver *sv,
-                                                        flexinv_int t, double *out);
-FLEXINV_HIDDEN void flexinv_i_dense_free(flexinv_ctx *ctx, flexinv_i_dense_solver *sv);
+FLEXINV_HIDDEN flexinv_status flexinv_i_factor_sparse(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
+                                                      flexinv_i_factor **out, flexinv_info *info);
+/* Message for a K_II that is not positive definite at interior dof i. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_fail_pivot(const flexinv_ctx *ctx, flexinv_int i,
+                                                   flexinv_info *info);
+FLEXINV_HIDDEN void flexinv_i_describe_dof(const flexinv_ctx *ctx, flexinv_int i, char *buf,
+                                           size_t len);
+
+/* Starting vectors: k >= m approximate lowest modes (n_i x k), ascending.
+ * Dense: dsygst + dsyevr on the dense factor (robust) or dsygvx (plain,
+ * which also returns its eigenvalues in plain_lambda). */
+FLEXINV_HIDDEN flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f,
+                                                    flexinv_int m, flexinv_int *k, double **X0,
+                                                    double *plain_lambda, double *cond_M,
+                                                    flexinv_info *info);
+/* Shift-invert Lanczos in the K-inner product (banded and sparse). */
+FLEXINV_HIDDEN flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f,
+                                                      flexinv_int m, flexinv_int *k, double **X0,
+                                                      double *ritz_lambda, double tol,
+                                                      flexinv_info *info);
+/* Chooses the backend, factors K_II, finds and refines m modes (backend.c).
+ * On success *f holds the factor for the bounds. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m,
+                                                    flexinv_i_modes *md, flexinv_i_factor **f,
+                                                    flexinv_info *info);
+/* Refinement (robust) or evaluation (plain_lambda given) of the k starting
+ * vectors X0 (taken over and freed), and the bounds of the m wanted modes. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f,
+                                               flexinv_int m, flexinv_int k, double *X0,
+                                               const double *plain_lambda, flexinv_i_modes *out,
+                                               flexinv_info *info);
+/* ||L^-1 P S V||_F^2 for an n_i x k block: sum of v^T K_II^-1 v. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_kinv_quad(flexinv_i_factor *f, const double *V,
+                                                  flexinv_int k, double *out);
 
 /* ---- invariants.c -------------------------------------------------------- */
 
@@ -176,7 +256,7 @@ FLEXINV_HIDDEN void flexinv_i_project(flexinv_int n, flexinv_int m, const double
                                       const double *Yhi, const double *Ylo, double *P);
 FLEXINV_HIDDEN void flexinv_i_coupling(const flexinv_ctx *ctx, const double *X, flexinv_int m,
                                        double *Mof);
-FLEXINV_HIDDEN flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_dense_solver *sv,
+FLEXINV_HIDDEN flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_factor *f,
                                                const flexinv_i_modes *md, const flexinv_int *t,
                                                const double *Mof, const double *Mff,
                                                double *Mof_b, double *Mff_b);

@@ -136,7 +136,7 @@ void flexinv_i_coupling(const flexinv_ctx *ctx, const double *X, flexinv_int m, 
  * M_of moves by (L^-1 S (M R)_I)^T delta y; the scale 1/x_t moves by
  * sqrt((K^-1)_tt) ||delta y|| / |x_t|; the M-component of delta x along x
  * is second order (delta y is K- and M-orthogonal to y at first order). */
-flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_dense_solver *sv,
+flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_factor *f,
                                 const flexinv_i_modes *md, const flexinv_int *t,
                                 const double *Mof, const double *Mff, double *Mof_b,
                                 double *Mff_b)
@@ -144,7 +144,7 @@ flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_dense_solver *sv,
     const flexinv_int n = ctx->n_i, r = ctx->r;
     double zf = 0.0;
     flexinv_status st;
-    if (Mof && r > 0 && (st = flexinv_i_dense_kinv_quad(ctx, sv, ctx->MR_i, r, &zf)) != FLEXINV_OK) {
+    if (Mof && r > 0 && (st = flexinv_i_kinv_quad(f, ctx->MR_i, r, &zf)) != FLEXINV_OK) {
         return st;
     }
     double kinv_tt = 0.0;
@@ -154,9 +154,18 @@ flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_dense_solver *sv,
         double dy = md->angle_bound[j] * ynorm;
         double scale = 0.0;
         if (t[j] >= 0) {
-            if (t[j] != t_prev &&
-                (st = flexinv_i_dense_kinv_diag(ctx, sv, t[j], &kinv_tt)) != FLEXINV_OK) {
-                return st;
+            if (t[j] != t_prev) {
+                /* (K^-1)_tt = ||L^-1 P S e_t||^2. */
+                double *e = flexinv_i_calloc(&ctx->mem, (size_t)n, sizeof(double));
+                if (!e) {
+                    return FLEXINV_E_NOMEM;
+                }
+                e[t[j]] = 1.0;
+                st = flexinv_i_kinv_quad(f, e, 1, &kinv_tt);
+                flexinv_i_free(&ctx->mem, e);
+                if (st != FLEXINV_OK) {
+                    return st;
+                }
             }
             t_prev = t[j];
             scale = sqrt(kinv_tt) * dy / fabs(md->X[t[j] + j * n]);

@@ -74,135 +74,59 @@ static flexinv_status check_finite(const double *a, size_t n, const char *what, 
     return FLEXINV_OK;
 }
 
-/* Checks symmetry within tol*max|A| and stores the symmetric part in out. */
-static flexinv_status copy_symmetric(const flexinv_matrix *A, const char *name, double tol,
-                                     double *out, flexinv_info *info)
-{
-    const flexinv_int n = A->n;
-    const double *a = A->values;
-    double amax = 0.0;
-    for (size_t i = 0; i < (size_t)n * (size_t)n; i++) {
-        double v = fabs(a[i]);
-        amax = v > amax ? v : amax;
-    }
-    /* Tiled so that both a(i,j) and a(j,i) stream through the cache. */
-    const flexinv_int B = 64;
-    for (flexinv_int jb = 0; jb < n; jb += B) {
-        for (flexinv_int ib = jb; ib < n; ib += B) {
-            flexinv_int jend = jb + B < n ? jb + B : n, iend = ib + B < n ? ib + B : n;
-            for (flexinv_int j = jb; j < jend; j++) {
-                for (flexinv_int i = ib > j ? ib : j; i < iend; i++) {
-                    double aij = a[i + j * n], aji = a[j + i * n];
-                    if (fabs(aij - aji) > tol * amax) {
-                        return flexinv_i_fail(
-                            info, FLEXINV_E_NOT_SYMMETRIC,
-                            "%s not symmetric: %s(%lld,%lld) = %.6g but %s(%lld,%lld) = %.6g "
-                            "(sym_tol %.2g)",
-                            name, name, (long long)i, (long long)j, aij, name, (long long)j,
-                            (long long)i, aji, tol);
-                    }
-                    double s = 0.5 * (aij + aji);
-                    out[i + j * n] = s;
-                    out[j + i * n] = s;
-                }
-            }
-        }
-    }
-    return FLEXINV_OK;
-}
+/* M positive semidefinite within psd_tol? M + delta I with
+ * delta = psd_tol ||M||_1 >= psd_tol ||M||_2 is positive definite exactly
+ * when lambda_min(M) > -delta (up to the rounding of the factorization, far
+ * below delta for psd_tol >= 1e-13), so one Cholesky decides: dense LAPACK
+ * up to DENSE_PSD_MAX dofs, the sparse factorization above. Diagonal
+ * (lumped) M is checked entry by entry. */
+#define DENSE_PSD_MAX 6000
 
-static flexinv_status check_psd(flexinv_ctx *ctx, flexinv_info *info)
+static flexinv_status check_psd(flexinv_ctx *ctx, const flexinv_i_csc *Mf, flexinv_info *info)
 {
-    const flexinv_int n = ctx->n;
-    const double *M = ctx->M;
-    int diagonal = 1;
-    double dmax = 0.0;
-    for (flexinv_int j = 0; j < n && diagonal; j++) {
-        for (flexinv_int i = 0; i < n; i++) {
-            if (i != j && M[i + j * n] != 0.0) {
-                diagonal = 0;
-                break;
-            }
+    const flexinv_int n = Mf->n;
+    double mnorm = 0.0;
+    for (flexinv_int j = 0; j < n; j++) {
+        double s = 0.0;
+        for (flexinv_int p = Mf->colptr[j]; p < Mf->colptr[j + 1]; p++) {
+            s += fabs(Mf->val[p]);
         }
-        dmax = fmax(dmax, fabs(M[j + j * n]));
+        mnorm = fmax(mnorm, s);
     }
-    if (diagonal) {
+    const double delta = ctx->set.psd_tol * mnorm;
+    if (flexinv_i_csc_is_diagonal(Mf)) {
         for (flexinv_int j = 0; j < n; j++) {
-            if (M[j + j * n] < -ctx->set.psd_tol * dmax) {
+            double d = flexinv_i_csc_diag(Mf, j);
+            if (d < -delta) {
                 return flexinv_i_fail(info, FLEXINV_E_NOT_PSD,
                                       "M not positive semidefinite: diagonal M(%lld,%lld) = %.6g",
-                                      (long long)j, (long long)j, M[j + j * n]);
+                                      (long long)j, (long long)j, d);
             }
         }
         return FLEXINV_OK;
     }
-    if (!FLEXINV_LAPACK_INT_OK(n)) {
-        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "N = %lld exceeds the LAPACK integer",
-                              (long long)n);
+    if (n > DENSE_PSD_MAX || !FLEXINV_LAPACK_INT_OK(n)) {
+        return flexinv_i_sparse_psd(ctx, Mf, delta, info);
     }
     double *W = flexinv_i_alloc_mat(&ctx->mem, n, n);
     if (!W) {
         return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the PSD check of M (%lld^2)",
                               (long long)n);
     }
-    memcpy(W, M, sizeof(double) * (size_t)n * (size_t)n);
+    flexinv_i_csc_to_dense(Mf, W);
+    for (flexinv_int j = 0; j < n; j++) {
+        W[j + j * n] += delta;
+    }
     lapack_int ln = (lapack_int)n, linfo = 0;
     LAPACK_dpotrf("L", &ln, W, &ln, &linfo);
-    flexinv_status st = FLEXINV_OK;
-    if (linfo != 0) {
-        /* ||M||_1 of a symmetric M is its largest column sum. */
-        double mnorm = 0.0;
-        for (flexinv_int j = 0; j < n; j++) {
-            double s = 0.0;
-            for (flexinv_int i = 0; i < n; i++) {
-                s += fabs(M[i + j * n]);
-            }
-            mnorm = fmax(mnorm, s);
-        }
-        memcpy(W, M, sizeof(double) * (size_t)n * (size_t)n);
-        lapack_int *ipiv = (lapack_int *)flexinv_i_alloc(&ctx->mem, sizeof(lapack_int) * (size_t)n);
-        double wq = 0.0;
-        lapack_int lw = -1;
-        if (ipiv) {
-            LAPACK_dsytrf("L", &ln, W, &ln, ipiv, &wq, &lw, &linfo);
-        }
-        lw = (lapack_int)wq;
-        double *work = ipiv ? flexinv_i_alloc_mat(&ctx->mem, lw > 1 ? lw : 1, 1) : NULL;
-        if (!work) {
-            st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the PSD check of M");
-        } else {
-            LAPACK_dsytrf("L", &ln, W, &ln, ipiv, work, &lw, &linfo);
-            if (linfo < 0) {
-                st = flexinv_i_fail(info, FLEXINV_E_BACKEND_FAILED, "dsytrf INFO = %d",
-                                    (int)linfo);
-                info->backend_code = linfo;
-            }
-            /* Smallest eigenvalue of each 1x1 or 2x2 pivot block of D. */
-            for (flexinv_int k = 0; k < n && st == FLEXINV_OK;) {
-                double lmin;
-                flexinv_int step;
-                if (ipiv[k] > 0 || k + 1 == n) {
-                    lmin = W[k + k * n];
-                    step = 1;
-                } else {
-                    double a = W[k + k * n], b = W[k + 1 + k * n], c = W[k + 1 + (k + 1) * n];
-                    lmin = 0.5 * (a + c) - sqrt(0.25 * (a - c) * (a - c) + b * b);
-                    step = 2;
-                }
-                if (lmin < -ctx->set.psd_tol * mnorm) {
-                    st = flexinv_i_fail(info, FLEXINV_E_NOT_PSD,
-                                        "M not positive semidefinite: LDL^T pivot %lld is %.6g "
-                                        "(||M||_1 = %.6g)",
-                                        (long long)k, lmin, mnorm);
-                }
-                k += step;
-            }
-        }
-        flexinv_i_free(&ctx->mem, work);
-        flexinv_i_free(&ctx->mem, ipiv);
-    }
     flexinv_i_free(&ctx->mem, W);
-    return st;
+    if (linfo > 0) {
+        return flexinv_i_fail(info, FLEXINV_E_NOT_PSD,
+                              "M not positive semidefinite: Cholesky of M + %.2g I fails at "
+                              "dof %lld (an eigenvalue below -psd_tol ||M||)",
+                              delta, (long long)linfo - 1);
+    }
+    return FLEXINV_OK;
 }
 
 flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
@@ -235,17 +159,13 @@ flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
     const flexinv_matrix *mats[2] = {&mdl->mass, &mdl->stiffness};
     const char *mname[2] = {"M", "K"};
     for (int k = 0; k < 2; k++) {
-        if (mats[k]->kind == FLEXINV_MATRIX_CSC) {
-            return flexinv_i_fail(info, FLEXINV_E_BACKEND_UNAVAILABLE,
-                                  "%s is CSC: sparse input needs the sparse backend, not in this "
-                                  "build",
-                                  mname[k]);
-        }
-        if (mats[k]->kind != FLEXINV_MATRIX_DENSE) {
+        if (mats[k]->kind != FLEXINV_MATRIX_DENSE && mats[k]->kind != FLEXINV_MATRIX_CSC) {
             return flexinv_i_fail(info, FLEXINV_E_DIM, "%s.kind %d is not a flexinv_matrix_kind",
                                   mname[k], mats[k]->kind);
         }
     }
+    ctx->input_dense =
+        mdl->mass.kind == FLEXINV_MATRIX_DENSE && mdl->stiffness.kind == FLEXINV_MATRIX_DENSE;
     size_t n;
     if (!flexinv_i_mul_size((size_t)mdl->n_nodes, (size_t)ctx->ndpn, &n) || n > INT64_MAX / 2) {
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "n_nodes * dofs per node overflows");
@@ -257,19 +177,20 @@ flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
                                   mname[k], (long long)mats[k]->n, (long long)mats[k]->n,
                                   (long long)mdl->n_nodes, ctx->ndpn, n);
         }
+        size_t nn;
+        if (mats[k]->kind == FLEXINV_MATRIX_DENSE &&
+            (!flexinv_i_mul_size(n, n, &nn) || !flexinv_i_mul_size(nn, sizeof(double), &nn))) {
+            return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "%s: N^2 doubles overflow (N = %zu)",
+                                  mname[k], n);
+        }
     }
-    size_t nn, three_n;
-    if (!flexinv_i_mul_size(n, n, &nn) || !flexinv_i_mul_size(nn, sizeof(double), &nn) ||
-        !flexinv_i_mul_size((size_t)mdl->n_nodes, 3, &three_n)) {
-        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "N^2 doubles overflow size_t (N = %zu)", n);
+    size_t three_n;
+    if (!flexinv_i_mul_size((size_t)mdl->n_nodes, 3, &three_n)) {
+        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "3 n_nodes overflows");
     }
     ctx->n_nodes = mdl->n_nodes;
     ctx->n = (flexinv_int)n;
-
-    /* Finiteness before anything large is allocated. */
-    if ((st = check_finite(mdl->coords, three_n, "coords", info)) != FLEXINV_OK ||
-        (st = check_finite(mdl->mass.values, n * n, "M", info)) != FLEXINV_OK ||
-        (st = check_finite(mdl->stiffness.values, n * n, "K", info)) != FLEXINV_OK) {
+    if ((st = check_finite(mdl->coords, three_n, "coords", info)) != FLEXINV_OK) {
         return st;
     }
     if (mdl->origin && (st = check_finite(mdl->origin, 3, "origin", info)) != FLEXINV_OK) {
@@ -329,24 +250,36 @@ flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
         memcpy(ctx->basis, mdl->basis, sizeof(double) * cnt);
         ctx->n_basis = mdl->n_basis;
     }
-
     ctx->coords = flexinv_i_alloc_mat(&ctx->mem, mdl->n_nodes, 3);
-    ctx->M = flexinv_i_alloc_mat(&ctx->mem, ctx->n, ctx->n);
-    ctx->K = ctx->M ? flexinv_i_alloc_mat(&ctx->mem, ctx->n, ctx->n) : NULL;
-    if (!ctx->coords || !ctx->K) {
-        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the copies of M and K (%zu bytes each)",
-                              nn);
+    if (!ctx->coords) {
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the coordinates");
     }
     memcpy(ctx->coords, mdl->coords, sizeof(double) * three_n);
-    if ((st = copy_symmetric(&mdl->mass, "M", ctx->set.sym_tol, ctx->M, info)) != FLEXINV_OK ||
-        (st = copy_symmetric(&mdl->stiffness, "K", ctx->set.sym_tol, ctx->K, info)) !=
-            FLEXINV_OK) {
-        return st;
+
+    /* The matrices: validated symmetric parts, then the rigid-body
+     * products on the full ones, then only K_II and M_II are kept. */
+    flexinv_i_csc full[2] = {{0}, {0}};
+    for (int m = 0; m < 2 && st == FLEXINV_OK; m++) {
+        st = mats[m]->kind == FLEXINV_MATRIX_DENSE
+                 ? flexinv_i_sym_from_dense(&ctx->mem, mats[m]->values, mats[m]->n, mname[m],
+                                            ctx->set.sym_tol, &full[m], info)
+                 : flexinv_i_sym_from_csc(&ctx->mem, mats[m], mname[m], ctx->set.sym_tol,
+                                          &full[m], info);
     }
-    if (ctx->set.check_psd && (st = check_psd(ctx, info)) != FLEXINV_OK) {
-        return st;
+    if (st == FLEXINV_OK && ctx->set.check_psd) {
+        st = check_psd(ctx, &full[0], info);
     }
-    return FLEXINV_OK;
+    if (st == FLEXINV_OK) {
+        st = flexinv_i_rigid_setup(ctx, &full[1], &full[0], info);
+    }
+    if (st == FLEXINV_OK &&
+        (flexinv_i_csc_sub(&ctx->mem, &full[1], ctx->interior, ctx->n_i, &ctx->Kii) != FLEXINV_OK ||
+         flexinv_i_csc_sub(&ctx->mem, &full[0], ctx->interior, ctx->n_i, &ctx->Mii) != FLEXINV_OK)) {
+        st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for K_II and M_II");
+    }
+    flexinv_i_csc_free(&ctx->mem, &full[0]);
+    flexinv_i_csc_free(&ctx->mem, &full[1]);
+    return st;
 }
 
 flexinv_status flexinv_i_check_modes(const flexinv_ctx *ctx, const flexinv_settings *s,

@@ -38,7 +38,80 @@ static double rigid_entry(int c, int j, const double d[3])
     return (j >= 3 && c == j) ? 1.0 : 0.0;
 }
 
-flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info)
+static flexinv_int find_root(flexinv_int *parent, flexinv_int i)
+{
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+/* A set of interior dofs that K does not connect to the boundary, on which
+ * K R vanishes, carries a rigid motion of its own: K_II is singular there.
+ * Found exactly from the sparsity pattern (union-find over K_II), before
+ * any factorization could mistake the rounding for a tiny stiffness. */
+static flexinv_status find_free_pieces(flexinv_ctx *ctx, const flexinv_i_csc *Kf, const double *KR,
+                                       flexinv_info *info)
+{
+    const flexinv_int N = ctx->n;
+    ctx->free_piece_dof = -1;
+    if (ctx->r == 0 || ctx->n_i == 0) {
+        return FLEXINV_OK;
+    }
+    flexinv_int *parent = (flexinv_int *)flexinv_i_alloc(&ctx->mem, sizeof(flexinv_int) * (size_t)N);
+    double *acc = (double *)flexinv_i_calloc(&ctx->mem, (size_t)N, 2 * sizeof(double));
+    if (!parent || !acc) {
+        flexinv_i_free(&ctx->mem, parent);
+        flexinv_i_free(&ctx->mem, acc);
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the connectivity check");
+    }
+    /* Boundary dofs all join one root, N-wide index space. */
+    flexinv_int broot = -1;
+    for (flexinv_int i = 0; i < N; i++) {
+        parent[i] = i;
+    }
+    for (flexinv_int node = 0; node < ctx->n_nodes; node++) {
+        for (int s = 0; s < ctx->ndpn && ctx->is_bnode[node]; s++) {
+            flexinv_int d = node * ctx->ndpn + s;
+            if (broot < 0) {
+                broot = d;
+            } else {
+                parent[d] = broot;
+            }
+        }
+    }
+    for (flexinv_int j = 0; j < N; j++) {
+        for (flexinv_int p = Kf->colptr[j]; p < Kf->colptr[j + 1]; p++) {
+            flexinv_int a = find_root(parent, Kf->rowind[p]), b = find_root(parent, j);
+            if (a != b) {
+                parent[a] = b;
+            }
+        }
+    }
+    /* Per component: ||(K R)_comp||^2 and ||R_comp||^2. */
+    for (flexinv_int i = 0; i < N; i++) {
+        flexinv_int c = find_root(parent, i);
+        for (flexinv_int j = 0; j < ctx->r; j++) {
+            acc[2 * c] += KR[i + j * N] * KR[i + j * N];
+            acc[2 * c + 1] += ctx->R[i + j * N] * ctx->R[i + j * N];
+        }
+    }
+    flexinv_int b = broot >= 0 ? find_root(parent, broot) : -1;
+    for (flexinv_int i = 0; i < N && ctx->free_piece_dof < 0; i++) {
+        flexinv_int c = find_root(parent, i);
+        if (c != b && acc[2 * c + 1] > 0.0 &&
+            sqrt(acc[2 * c]) <= ctx->set.rigid_tol * Kf->fro * sqrt(acc[2 * c + 1])) {
+            ctx->free_piece_dof = i;
+        }
+    }
+    flexinv_i_free(&ctx->mem, parent);
+    flexinv_i_free(&ctx->mem, acc);
+    return FLEXINV_OK;
+}
+
+flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, const flexinv_i_csc *Kf,
+                                     const flexinv_i_csc *Mf, flexinv_info *info)
 {
     const flexinv_int n = ctx->n;
     int r = 0;
@@ -54,6 +127,7 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info)
         }
     }
     ctx->r = r;
+    flexinv_status st;
     ctx->R = flexinv_i_alloc_mat(&ctx->mem, n, r);
     double *W = flexinv_i_alloc_mat(&ctx->mem, n, r);
     ctx->MR_i = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, r);
@@ -75,7 +149,7 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info)
             }
         }
     }
-    if (n > INT32_MAX || (r > 0 && !FLEXINV_LAPACK_INT_OK(n))) {
+    if (n > INT32_MAX) {
         flexinv_i_free(&ctx->mem, W);
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "N = %lld exceeds the BLAS integer",
                               (long long)n);
@@ -83,19 +157,15 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info)
     const int in = (int)n;
 
     /* Rigid-body check with Frobenius norms. */
-    double knorm = 0.0, rnorm = 0.0, krnorm = 0.0;
-    for (size_t i = 0; i < (size_t)n * (size_t)n; i++) {
-        knorm += ctx->K[i] * ctx->K[i];
-    }
+    double rnorm = 0.0, krnorm = 0.0;
     if (r > 0) {
-        cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, in, r, 1.0, ctx->K, in, ctx->R, in, 0.0,
-                    W, in);
+        flexinv_i_csc_matvec(Kf, ctx->R, n, r, W, n);
         for (size_t i = 0; i < (size_t)n * (size_t)r; i++) {
             rnorm += ctx->R[i] * ctx->R[i];
             krnorm += W[i] * W[i];
         }
     }
-    ctx->rigid_check = (knorm > 0.0 && rnorm > 0.0) ? sqrt(krnorm / (knorm * rnorm)) : 0.0;
+    ctx->rigid_check = (Kf->fro > 0.0 && rnorm > 0.0) ? sqrt(krnorm / rnorm) / Kf->fro : 0.0;
     if (ctx->rigid_check > ctx->set.rigid_tol) {
         ctx->setup_warnings |= FLEXINV_W_RIGID_CHECK;
         flexinv_i_log(ctx, FLEXINV_LOG_WARN,
@@ -104,10 +174,14 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info)
                       ctx->rigid_check);
     }
 
+    if ((st = find_free_pieces(ctx, Kf, W, info)) != FLEXINV_OK) {
+        flexinv_i_free(&ctx->mem, W);
+        return st;
+    }
+
     /* M R once: its boundary and interior rows give I_o and M_of. */
     if (r > 0) {
-        cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, in, r, 1.0, ctx->M, in, ctx->R, in, 0.0,
-                    W, in);
+        flexinv_i_csc_matvec(Mf, ctx->R, n, r, W, n);
         cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, r, r, in, 1.0, ctx->R, in, W, in, 0.0,
                     ctx->I_o, r);
         /* Exact symmetry of the reported I_o. */
@@ -135,6 +209,14 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, flexinv_info *info)
 flexinv_status flexinv_i_check_boundary(const flexinv_ctx *ctx, flexinv_info *info)
 {
     const int r = (int)ctx->r;
+    if (ctx->free_piece_dof >= 0) {
+        flexinv_int g = ctx->free_piece_dof;
+        return flexinv_i_fail(info, FLEXINV_E_UNDERCONSTRAINED,
+                              "%s of node %lld (dof %lld) belongs to a piece that K does not "
+                              "connect to the boundary (K_II singular): clamp more dofs or join it",
+                              flexinv_component_name(ctx->comp[g % ctx->ndpn], 0),
+                              (long long)(g / ctx->ndpn), (long long)g);
+    }
     if (r == 0 || ctx->rigid_check > ctx->set.rigid_tol) {
         return FLEXINV_OK; /* grounded or inconsistent K: let the factorization decide */
     }

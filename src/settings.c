@@ -50,7 +50,7 @@ flexinv_status flexinv_i_check_settings(const flexinv_settings *s, flexinv_info 
                               "(got %d)",
                               s->norm_component);
     }
-    if (s->backend != FLEXINV_BACKEND_AUTO && s->backend != FLEXINV_BACKEND_DENSE) {
+    if (s->backend < FLEXINV_BACKEND_AUTO || s->backend > FLEXINV_BACKEND_SPARSE) {
         return flexinv_i_fail(info, e, "backend must be a flexinv_backend (got %d)", s->backend);
     }
     if (s->method != FLEXINV_METHOD_ROBUST && s->method != FLEXINV_METHOD_PLAIN) {

@@ -33,59 +33,6 @@ static inline void two_prod(double a, double b, double *p, double *e)
     *p = x;
 }
 
-flexinv_status flexinv_i_csc_from_dense(flexinv_i_mem *mem, const double *A, flexinv_int N,
-                                        const flexinv_int *idx, flexinv_int n, flexinv_i_csc *out)
-{
-    out->n = n;
-    out->colptr = NULL;
-    out->rowind = NULL;
-    out->val = NULL;
-    size_t nnz = 0;
-    double fro = 0.0;
-    for (flexinv_int j = 0; j < n; j++) {
-        const double *col = A + (size_t)idx[j] * (size_t)N;
-        for (flexinv_int i = 0; i < n; i++) {
-            double v = col[idx[i]];
-            if (v != 0.0) {
-                nnz++;
-                fro += v * v;
-            }
-        }
-    }
-    out->fro = sqrt(fro);
-    out->colptr = (flexinv_int *)flexinv_i_calloc(mem, (size_t)n + 1, sizeof(flexinv_int));
-    out->rowind = (flexinv_int *)flexinv_i_calloc(mem, nnz ? nnz : 1, sizeof(flexinv_int));
-    out->val = (double *)flexinv_i_calloc(mem, nnz ? nnz : 1, sizeof(double));
-    if (!out->colptr || !out->rowind || !out->val) {
-        flexinv_i_csc_free(mem, out);
-        return FLEXINV_E_NOMEM;
-    }
-    size_t p = 0;
-    for (flexinv_int j = 0; j < n; j++) {
-        const double *col = A + (size_t)idx[j] * (size_t)N;
-        out->colptr[j] = (flexinv_int)p;
-        for (flexinv_int i = 0; i < n; i++) {
-            double v = col[idx[i]];
-            if (v != 0.0) {
-                out->rowind[p] = i;
-                out->val[p++] = v;
-            }
-        }
-    }
-    out->colptr[n] = (flexinv_int)p;
-    return FLEXINV_OK;
-}
-
-void flexinv_i_csc_free(flexinv_i_mem *mem, flexinv_i_csc *a)
-{
-    flexinv_i_free(mem, a->colptr);
-    flexinv_i_free(mem, a->rowind);
-    flexinv_i_free(mem, a->val);
-    a->colptr = NULL;
-    a->rowind = NULL;
-    a->val = NULL;
-}
-
 void flexinv_i_matvec_dd(const flexinv_i_csc *A, const double *X, flexinv_int k, double *Yhi,
                          double *Ylo)
 {

@@ -1,0 +1,126 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Backend choice and the mode pipeline: factor the scaled K_II, find
+ * starting vectors, refine, bound.
+ *
+ *   dense   LAPACK dpotrf + dsygst + dsyevr (index range); small models and
+ *           the plain-driver comparison (dsygvx)
+ *   banded  LAPACK dpbtrf + shift-invert Lanczos; chains numbered along
+ *           the chain (bandwidth <= BANDED_MAX_KD)
+ *   sparse  CHOLMOD supernodal Cholesky with a fill-reducing ordering +
+ *           shift-invert Lanczos (optional at build time)
+ *
+ * AUTO: dense up to DENSE_AUTO_MAX interior dofs, else banded when the
+ * bandwidth is small, else sparse when built, else dense.
+ */
+#include "internal.h"
+
+#include <stdlib.h>
+
+#define DENSE_AUTO_MAX 400
+#define BANDED_MAX_KD 48
+
+static const char *backend_name(int b)
+{
+    switch (b) {
+    case FLEXINV_BACKEND_DENSE:
+        return "dense";
+    case FLEXINV_BACKEND_BANDED:
+        return "banded";
+    case FLEXINV_BACKEND_SPARSE:
+        return "sparse";
+    default:
+        return "auto";
+    }
+}
+
+static int choose(const flexinv_ctx *ctx, flexinv_int kd)
+{
+    const flexinv_int n = ctx->n_i;
+    if (ctx->set.backend != FLEXINV_BACKEND_AUTO) {
+        return ctx->set.backend;
+    }
+    if (n <= DENSE_AUTO_MAX || ctx->set.method == FLEXINV_METHOD_PLAIN) {
+        return FLEXINV_BACKEND_DENSE;
+    }
+    if (kd <= BANDED_MAX_KD) {
+        return FLEXINV_BACKEND_BANDED;
+    }
+    if (flexinv_capabilities() & FLEXINV_CAP_SPARSE) {
+        return FLEXINV_BACKEND_SPARSE;
+    }
+    return FLEXINV_BACKEND_DENSE;
+}
+
+flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_modes *md,
+                                     flexinv_i_factor **fout, flexinv_info *info)
+{
+    const flexinv_int n = ctx->n_i;
+    const int plain = ctx->set.method == FLEXINV_METHOD_PLAIN;
+    flexinv_int kd = flexinv_i_csc_bandwidth(&ctx->Kii);
+    flexinv_int kdm = flexinv_i_csc_bandwidth(&ctx->Mii);
+    kd = kd > kdm ? kd : kdm;
+    const int b = choose(ctx, kd);
+    flexinv_i_factor *f = NULL;
+    flexinv_status st;
+    *fout = NULL;
+    info->backend_used = b;
+    info->method_used = ctx->set.method;
+    flexinv_i_log(ctx, FLEXINV_LOG_INFO, "backend %s: n_interior %lld, bandwidth %lld, %lld modes",
+                  backend_name(b), (long long)n, (long long)kd, (long long)m);
+    double t0 = flexinv_i_now();
+    switch (b) {
+    case FLEXINV_BACKEND_DENSE:
+        st = flexinv_i_factor_dense(ctx, &ctx->Kii, &f, info);
+        break;
+    case FLEXINV_BACKEND_BANDED:
+        st = flexinv_i_factor_band(ctx, &ctx->Kii, kd, &f, info);
+        break;
+    default:
+        st = flexinv_i_factor_sparse(ctx, &ctx->Kii, &f, info);
+        break;
+    }
+    info->t_factor = flexinv_i_now() - t0;
+    if (st != FLEXINV_OK) {
+        return st;
+    }
+    if (flexinv_i_cancelled(ctx)) {
+        flexinv_i_factor_free(f);
+        return flexinv_i_fail(info, FLEXINV_E_CANCELLED, "cancelled after the factorization");
+    }
+    info->factor_bytes = f->bytes;
+    md->cond_K = f->cond;
+
+    /* Guard vectors for the robust method; the plain driver gets one
+     * neighbour (dense) or none beyond Lanczos' own (banded, sparse). */
+    flexinv_int p = plain ? 1 : (m < 5 ? 5 : m);
+    flexinv_int k = m + p < n ? m + p : n;
+    double *X0 = NULL;
+    double *plain_lambda = plain ? (double *)flexinv_i_alloc_mat(&ctx->mem, k, 1) : NULL;
+    if (plain && !plain_lambda) {
+        flexinv_i_factor_free(f);
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory");
+    }
+    if (b == FLEXINV_BACKEND_DENSE) {
+        st = flexinv_i_dense_start(ctx, f, m, &k, &X0, plain_lambda, &md->cond_M, info);
+    } else {
+        /* A loose tolerance suffices before refinement; the plain variant
+         * converges Lanczos itself as far as it goes (as eigsh does). */
+        md->cond_M = 0.0;
+        st = flexinv_i_lanczos_start(ctx, f, m, &k, &X0, plain_lambda, plain ? 1e-14 : 1e-8, info);
+    }
+    if (st == FLEXINV_OK) {
+        st = flexinv_i_refine(ctx, f, m, k, X0, plain_lambda, md, info);
+    }
+    flexinv_i_free(&ctx->mem, plain_lambda);
+    info->n_solves = f->solves;
+    if (st != FLEXINV_OK) {
+        flexinv_i_factor_free(f);
+        return st;
+    }
+    if (md->cond_K > 1e14) {
+        md->warnings |= FLEXINV_W_ILL_CONDITIONED;
+    }
+    *fout = f;
+    return FLEXINV_OK;
+}

@@ -1,0 +1,140 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Banded factor of the scaled K_II for chains (rods, beams) numbered along
+ * the chain: LAPACK dpbtrf in lower band storage, O(n kd^2) to factor and
+ * O(n kd) per solve (dtbtrs), with no fill outside the band. Chosen
+ * automatically when the bandwidth is small (backend.c).
+ * Workspace: (kd + 1) n doubles for the factor.
+ */
+#include "internal.h"
+#include "lapack_decl.h"
+
+#include <math.h>
+
+typedef struct band_impl {
+    flexinv_int kd;
+    double *AB; /* (kd + 1) x n */
+} band_impl;
+
+static flexinv_status band_solve(flexinv_i_factor *f, double *V, flexinv_int k, const char *trans)
+{
+    const band_impl *b = (const band_impl *)f->impl;
+    lapack_int ln = (lapack_int)f->n, lkd = (lapack_int)b->kd, ldab = (lapack_int)(b->kd + 1);
+    lapack_int nrhs = (lapack_int)k, linfo = 0;
+    LAPACK_dtbtrs("L", trans, "N", &ln, &lkd, &nrhs, b->AB, &ldab, V, &ln, &linfo);
+    return linfo == 0 ? FLEXINV_OK : FLEXINV_E_BACKEND_FAILED;
+}
+
+static void scale_rows(const flexinv_i_factor *f, double *V, flexinv_int k)
+{
+    for (flexinv_int c = 0; c < k; c++) {
+        for (flexinv_int i = 0; i < f->n; i++) {
+            V[i + c * f->n] *= f->S[i];
+        }
+    }
+}
+
+static flexinv_status band_half(flexinv_i_factor *f, double *V, flexinv_int k)
+{
+    scale_rows(f, V, k);
+    return band_solve(f, V, k, "N");
+}
+
+static flexinv_status band_half_t(flexinv_i_factor *f, double *V, flexinv_int k)
+{
+    f->solves += k;
+    flexinv_status st = band_solve(f, V, k, "T");
+    scale_rows(f, V, k);
+    return st;
+}
+
+static void band_destroy(flexinv_i_factor *f)
+{
+    band_impl *b = (band_impl *)f->impl;
+    if (b) {
+        flexinv_i_free(f->mem, b->AB);
+        flexinv_i_free(f->mem, b);
+    }
+    f->impl = NULL;
+}
+
+static const flexinv_i_factor_ops band_ops = {"banded", band_half, band_half_t, band_destroy};
+
+flexinv_status flexinv_i_factor_band(flexinv_ctx *ctx, const flexinv_i_csc *Kc, flexinv_int kd,
+                                     flexinv_i_factor **out, flexinv_info *info)
+{
+    const flexinv_int n = Kc->n;
+    if (n > INT32_MAX || kd + 1 > INT32_MAX / 2) {
+        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "banded factor: n = %lld too large",
+                              (long long)n);
+    }
+    flexinv_i_factor *f;
+    flexinv_status st = flexinv_i_factor_new(ctx, Kc, &f, info);
+    if (st != FLEXINV_OK) {
+        return st;
+    }
+    f->ops = &band_ops;
+    f->backend = FLEXINV_BACKEND_BANDED;
+    band_impl *b = (band_impl *)flexinv_i_calloc(&ctx->mem, 1, sizeof *b);
+    f->impl = b;
+    if (b) {
+        b->kd = kd;
+        b->AB = (double *)flexinv_i_calloc(&ctx->mem, (size_t)(kd + 1) * (size_t)n, sizeof(double));
+    }
+    if (!b || !b->AB) {
+        flexinv_i_factor_free(f);
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the banded factor (%lld x %lld)",
+                              (long long)(kd + 1), (long long)n);
+    }
+    f->bytes = sizeof(double) * (size_t)(kd + 1) * (size_t)n;
+    const flexinv_int ld = kd + 1;
+    double anorm = 0.0;
+    for (flexinv_int j = 0; j < n; j++) {
+        double colsum = 0.0;
+        for (flexinv_int p = Kc->colptr[j]; p < Kc->colptr[j + 1]; p++) {
+            flexinv_int i = Kc->rowind[p];
+            double v = f->S[i] * Kc->val[p] * f->S[j];
+            colsum += fabs(v);
+            if (i >= j) {
+                b->AB[(i - j) + j * ld] = v;
+            }
+        }
+        anorm = fmax(anorm, colsum);
+    }
+    lapack_int ln = (lapack_int)n, lkd = (lapack_int)kd, ldab = (lapack_int)ld, linfo = 0;
+    LAPACK_dpbtrf("L", &ln, &lkd, b->AB, &ldab, &linfo);
+    if (linfo > 0) {
+        info->backend_code = linfo;
+        st = flexinv_i_fail_pivot(ctx, linfo - 1, info);
+    } else if (flexinv_i_factor_cond(f, anorm) != FLEXINV_OK) {
+        /* LAPACK's dpbcon measured O(n^2) here (357 s at n = 1e6). */
+        st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the condition estimate");
+    }
+    if (st != FLEXINV_OK) {
+        flexinv_i_factor_free(f);
+        return st;
+    }
+    *out = f;
+    return FLEXINV_OK;
+}
+
+flexinv_int flexinv_i_band_chol_test(flexinv_ctx *ctx, const flexinv_i_csc *A, double shift)
+{
+    const flexinv_int n = A->n, kd = flexinv_i_csc_bandwidth(A), ld = kd + 1;
+    double *AB = (double *)flexinv_i_calloc(&ctx->mem, (size_t)ld * (size_t)n, sizeof(double));
+    if (!AB) {
+        return -1;
+    }
+    for (flexinv_int j = 0; j < n; j++) {
+        for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+            if (A->rowind[p] >= j) {
+                AB[(A->rowind[p] - j) + j * ld] = A->val[p];
+            }
+        }
+        AB[j * ld] += shift;
+    }
+    lapack_int ln = (lapack_int)n, lkd = (lapack_int)kd, ldab = (lapack_int)ld, linfo = 0;
+    LAPACK_dpbtrf("L", &ln, &lkd, AB, &ldab, &linfo);
+    flexinv_i_free(&ctx->mem, AB);
+    return linfo > 0 ? (flexinv_int)linfo : 0;
+}

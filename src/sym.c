@@ -1,0 +1,418 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The library's one matrix representation: a symmetric matrix stored in
+ * compressed sparse columns with both triangles, rows sorted, no
+ * duplicates, exact zeros dropped. Built from the caller's dense array or
+ * CSC arrays (one triangle or both), after checking sizes, indices,
+ * finiteness and symmetry; the symmetric part (A + A^T)/2 is what the
+ * library uses. Duplicated CSC entries are summed, as FE assembly expects.
+ *
+ * Also here: submatrices by an index map, products with dense blocks, the
+ * Frobenius norm and the bandwidth. Workspace: O(nnz) during the build.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void flexinv_i_csc_free(flexinv_i_mem *mem, flexinv_i_csc *a)
+{
+    flexinv_i_free(mem, a->colptr);
+    flexinv_i_free(mem, a->rowind);
+    flexinv_i_free(mem, a->val);
+    a->colptr = NULL;
+    a->rowind = NULL;
+    a->val = NULL;
+}
+
+static flexinv_status csc_alloc(flexinv_i_mem *mem, flexinv_int n, size_t nnz, flexinv_i_csc *a)
+{
+    a->n = n;
+    a->colptr = (flexinv_int *)flexinv_i_calloc(mem, (size_t)n + 1, sizeof(flexinv_int));
+    a->rowind = (flexinv_int *)flexinv_i_calloc(mem, nnz ? nnz : 1, sizeof(flexinv_int));
+    a->val = (double *)flexinv_i_calloc(mem, nnz ? nnz : 1, sizeof(double));
+    if (!a->colptr || !a->rowind || !a->val) {
+        flexinv_i_csc_free(mem, a);
+        return FLEXINV_E_NOMEM;
+    }
+    return FLEXINV_OK;
+}
+
+static void finish_norms(flexinv_i_csc *a)
+{
+    double fro = 0.0, amax = 0.0;
+    flexinv_int nnz = a->colptr[a->n];
+    for (flexinv_int p = 0; p < nnz; p++) {
+        fro += a->val[p] * a->val[p];
+        amax = fmax(amax, fabs(a->val[p]));
+    }
+    a->fro = sqrt(fro);
+    a->amax = amax;
+}
+
+flexinv_status flexinv_i_sym_from_dense(flexinv_i_mem *mem, const double *a, flexinv_int n,
+                                        const char *name, double tol, flexinv_i_csc *out,
+                                        flexinv_info *info)
+{
+    double amax = 0.0;
+    size_t nnz = 0;
+    for (size_t i = 0; i < (size_t)n * (size_t)n; i++) {
+        if (!isfinite(a[i])) {
+            return flexinv_i_fail(info, FLEXINV_E_NOT_FINITE, "%s(%lld,%lld) is %s", name,
+                                  (long long)(i % (size_t)n), (long long)(i / (size_t)n),
+                                  isnan(a[i]) ? "NaN" : "Inf");
+        }
+        amax = fmax(amax, fabs(a[i]));
+        nnz += a[i] != 0.0;
+    }
+    /* Symmetry, tiled so that a(i,j) and a(j,i) both stream through cache. */
+    const flexinv_int B = 64;
+    for (flexinv_int jb = 0; jb < n; jb += B) {
+        for (flexinv_int ib = jb; ib < n; ib += B) {
+            flexinv_int jend = jb + B < n ? jb + B : n, iend = ib + B < n ? ib + B : n;
+            for (flexinv_int j = jb; j < jend; j++) {
+                for (flexinv_int i = ib > j ? ib : j; i < iend; i++) {
+                    double aij = a[i + j * n], aji = a[j + i * n];
+                    if (fabs(aij - aji) > tol * amax) {
+                        return flexinv_i_fail(
+                            info, FLEXINV_E_NOT_SYMMETRIC,
+                            "%s not symmetric: %s(%lld,%lld) = %.6g but %s(%lld,%lld) = %.6g "
+                            "(sym_tol %.2g)",
+                            name, name, (long long)i, (long long)j, aij, name, (long long)j,
+                            (long long)i, aji, tol);
+                    }
+                    /* A pattern entry present on one side only still counts. */
+                    if ((aij == 0.0) != (aji == 0.0)) {
+                        nnz++;
+                    }
+                }
+            }
+        }
+    }
+    if (csc_alloc(mem, n, nnz, out) != FLEXINV_OK) {
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %s (%zu entries)", name, nnz);
+    }
+    size_t p = 0;
+    for (flexinv_int j = 0; j < n; j++) {
+        out->colptr[j] = (flexinv_int)p;
+        for (flexinv_int i = 0; i < n; i++) {
+            double s = 0.5 * (a[i + j * n] + a[j + i * n]);
+            if (a[i + j * n] != 0.0 || a[j + i * n] != 0.0) {
+                out->rowind[p] = i;
+                out->val[p++] = s;
+            }
+        }
+    }
+    out->colptr[n] = (flexinv_int)p;
+    finish_norms(out);
+    return FLEXINV_OK;
+}
+
+/* Row-sorts each column and merges duplicates (summing); in place. */
+static void sort_merge(flexinv_i_csc *a)
+{
+    flexinv_int q = 0;
+    for (flexinv_int j = 0; j < a->n; j++) {
+        flexinv_int b = a->colptr[j], e = a->colptr[j + 1];
+        /* Insertion sort: FE columns are short and mostly sorted already. */
+        for (flexinv_int p = b + 1; p < e; p++) {
+            flexinv_int r = a->rowind[p];
+            double v = a->val[p];
+            flexinv_int t = p - 1;
+            while (t >= b && a->rowind[t] > r) {
+                a->rowind[t + 1] = a->rowind[t];
+                a->val[t + 1] = a->val[t];
+                t--;
+            }
+            a->rowind[t + 1] = r;
+            a->val[t + 1] = v;
+        }
+        a->colptr[j] = q;
+        for (flexinv_int p = b; p < e; p++) {
+            if (q > a->colptr[j] && a->rowind[q - 1] == a->rowind[p]) {
+                a->val[q - 1] += a->val[p];
+            } else {
+                a->rowind[q] = a->rowind[p];
+                a->val[q++] = a->val[p];
+            }
+        }
+    }
+    a->colptr[a->n] = q;
+}
+
+flexinv_status flexinv_i_sym_from_csc(flexinv_i_mem *mem, const flexinv_matrix *A,
+                                      const char *name, double tol, flexinv_i_csc *out,
+                                      flexinv_info *info)
+{
+    const flexinv_int n = A->n;
+    if (!A->colptr || !A->rowind) {
+        return flexinv_i_fail(info, FLEXINV_E_NULL, "%s: CSC colptr or rowind is NULL", name);
+    }
+    if (A->triangle < FLEXINV_TRI_BOTH || A->triangle > FLEXINV_TRI_LOWER) {
+        return flexinv_i_fail(info, FLEXINV_E_DIM, "%s.triangle %d is not a flexinv_triangle",
+                              name, A->triangle);
+    }
+    if (A->colptr[0] != 0) {
+        return flexinv_i_fail(info, FLEXINV_E_DIM, "%s: colptr[0] = %lld, must be 0", name,
+                              (long long)A->colptr[0]);
+    }
+    for (flexinv_int j = 0; j < n; j++) {
+        if (A->colptr[j + 1] < A->colptr[j]) {
+            return flexinv_i_fail(info, FLEXINV_E_DIM, "%s: colptr decreases at column %lld",
+                                  name, (long long)j);
+        }
+    }
+    const flexinv_int nnz_in = A->colptr[n];
+    if (nnz_in > INT64_MAX / 4) {
+        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "%s: nnz overflows", name);
+    }
+    for (flexinv_int j = 0; j < n; j++) {
+        for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+            flexinv_int i = A->rowind[p];
+            if (i < 0 || i >= n) {
+                return flexinv_i_fail(info, FLEXINV_E_DIM,
+                                      "%s: entry %lld has row %lld outside 0..%lld", name,
+                                      (long long)p, (long long)i, (long long)n - 1);
+            }
+            if ((A->triangle == FLEXINV_TRI_UPPER && i > j) ||
+                (A->triangle == FLEXINV_TRI_LOWER && i < j)) {
+                return flexinv_i_fail(info, FLEXINV_E_DIM,
+                                      "%s: entry (%lld,%lld) outside the declared %s triangle",
+                                      name, (long long)i, (long long)j,
+                                      A->triangle == FLEXINV_TRI_UPPER ? "upper" : "lower");
+            }
+            if (!isfinite(A->values[p])) {
+                return flexinv_i_fail(info, FLEXINV_E_NOT_FINITE, "%s(%lld,%lld) is %s", name,
+                                      (long long)i, (long long)j,
+                                      isnan(A->values[p]) ? "NaN" : "Inf");
+            }
+        }
+    }
+    /* Full pattern: with one triangle every off-diagonal entry is mirrored;
+     * with both, each entry goes to (i,j) as A and to (j,i) as A^T, and
+     * the halves are summed, giving (A + A^T)/2 after scaling by 1/2. */
+    const double w = A->triangle == FLEXINV_TRI_BOTH ? 0.5 : 1.0;
+    flexinv_int *cnt = (flexinv_int *)flexinv_i_calloc(mem, (size_t)n + 1, sizeof(flexinv_int));
+    if (!cnt) {
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %s", name);
+    }
+    size_t total = 0;
+    for (flexinv_int j = 0; j < n; j++) {
+        for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+            flexinv_int i = A->rowind[p];
+            cnt[j]++;
+            total++;
+            if (i != j || A->triangle == FLEXINV_TRI_BOTH) {
+                cnt[i]++;
+                total++;
+            }
+        }
+    }
+    flexinv_status st = csc_alloc(mem, n, total, out);
+    if (st != FLEXINV_OK) {
+        flexinv_i_free(mem, cnt);
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %s (%zu entries)", name,
+                              total);
+    }
+    flexinv_int acc = 0;
+    for (flexinv_int j = 0; j < n; j++) {
+        out->colptr[j] = acc;
+        acc += cnt[j];
+        cnt[j] = out->colptr[j];
+    }
+    out->colptr[n] = acc;
+    for (flexinv_int j = 0; j < n; j++) {
+        for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+            flexinv_int i = A->rowind[p];
+            double v = A->values[p] * w;
+            out->rowind[cnt[j]] = i;
+            out->val[cnt[j]++] = v;
+            if (i != j || A->triangle == FLEXINV_TRI_BOTH) {
+                out->rowind[cnt[i]] = j;
+                out->val[cnt[i]++] = v;
+            }
+        }
+    }
+    flexinv_i_free(mem, cnt);
+    sort_merge(out);
+
+    /* Symmetry check for TRI_BOTH: compare against A alone. The merged
+     * value at (i,j) is (a_ij + a_ji)/2; rebuild a_ij - a_ji from the
+     * input by a second pass over the input sorted the same way. */
+    if (A->triangle == FLEXINV_TRI_BOTH) {
+        flexinv_i_csc t = {0};
+        if (csc_alloc(mem, n, (size_t)nnz_in * 2, &t) != FLEXINV_OK) {
+            flexinv_i_csc_free(mem, out);
+            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %s", name);
+        }
+        /* t holds A - A^T accumulated the same way. */
+        flexinv_int *c2 = (flexinv_int *)flexinv_i_calloc(mem, (size_t)n + 1, sizeof(flexinv_int));
+        if (!c2) {
+            flexinv_i_csc_free(mem, &t);
+            flexinv_i_csc_free(mem, out);
+            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %s", name);
+        }
+        for (flexinv_int j = 0; j < n; j++) {
+            for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+                c2[j]++;
+                c2[A->rowind[p]]++;
+            }
+        }
+        flexinv_int a2 = 0;
+        for (flexinv_int j = 0; j < n; j++) {
+            t.colptr[j] = a2;
+            a2 += c2[j];
+            c2[j] = t.colptr[j];
+        }
+        t.colptr[n] = a2;
+        double amax = 0.0;
+        for (flexinv_int j = 0; j < n; j++) {
+            for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+                flexinv_int i = A->rowind[p];
+                double v = A->values[p];
+                amax = fmax(amax, fabs(v));
+                t.rowind[c2[j]] = i;
+                t.val[c2[j]++] = v;
+                t.rowind[c2[i]] = j;
+                t.val[c2[i]++] = -v;
+            }
+        }
+        flexinv_i_free(mem, c2);
+        sort_merge(&t);
+        for (flexinv_int j = 0; j < n && st == FLEXINV_OK; j++) {
+            for (flexinv_int p = t.colptr[j]; p < t.colptr[j + 1]; p++) {
+                if (fabs(t.val[p]) > tol * amax) {
+                    st = flexinv_i_fail(info, FLEXINV_E_NOT_SYMMETRIC,
+                                        "%s not symmetric: %s(%lld,%lld) - %s(%lld,%lld) = %.6g "
+                                        "(sym_tol %.2g of max %.6g)",
+                                        name, name, (long long)t.rowind[p], (long long)j, name,
+                                        (long long)j, (long long)t.rowind[p], t.val[p], tol, amax);
+                    break;
+                }
+            }
+        }
+        flexinv_i_csc_free(mem, &t);
+        if (st != FLEXINV_OK) {
+            flexinv_i_csc_free(mem, out);
+            return st;
+        }
+    }
+    /* Drop exact zeros (cancelled duplicates). */
+    flexinv_int q = 0;
+    for (flexinv_int j = 0; j < n; j++) {
+        flexinv_int b = out->colptr[j];
+        out->colptr[j] = q;
+        for (flexinv_int p = b; p < out->colptr[j + 1]; p++) {
+            if (out->val[p] != 0.0) {
+                out->rowind[q] = out->rowind[p];
+                out->val[q++] = out->val[p];
+            }
+        }
+    }
+    out->colptr[n] = q;
+    finish_norms(out);
+    return FLEXINV_OK;
+}
+
+flexinv_status flexinv_i_csc_sub(flexinv_i_mem *mem, const flexinv_i_csc *A,
+                                 const flexinv_int *idx, flexinv_int n, flexinv_i_csc *out)
+{
+    /* inv maps a global index to its position in idx, or -1. */
+    flexinv_int *inv = (flexinv_int *)flexinv_i_alloc(mem, sizeof(flexinv_int) * (size_t)A->n);
+    if (!inv) {
+        return FLEXINV_E_NOMEM;
+    }
+    for (flexinv_int i = 0; i < A->n; i++) {
+        inv[i] = -1;
+    }
+    for (flexinv_int i = 0; i < n; i++) {
+        inv[idx[i]] = i;
+    }
+    size_t nnz = 0;
+    for (flexinv_int j = 0; j < n; j++) {
+        for (flexinv_int p = A->colptr[idx[j]]; p < A->colptr[idx[j] + 1]; p++) {
+            nnz += inv[A->rowind[p]] >= 0;
+        }
+    }
+    if (csc_alloc(mem, n, nnz, out) != FLEXINV_OK) {
+        flexinv_i_free(mem, inv);
+        return FLEXINV_E_NOMEM;
+    }
+    size_t q = 0;
+    for (flexinv_int j = 0; j < n; j++) {
+        out->colptr[j] = (flexinv_int)q;
+        for (flexinv_int p = A->colptr[idx[j]]; p < A->colptr[idx[j] + 1]; p++) {
+            flexinv_int i = inv[A->rowind[p]];
+            if (i >= 0) {
+                out->rowind[q] = i;
+                out->val[q++] = A->val[p];
+            }
+        }
+    }
+    out->colptr[n] = (flexinv_int)q;
+    flexinv_i_free(mem, inv);
+    /* idx is increasing, so rows stay sorted. */
+    finish_norms(out);
+    return FLEXINV_OK;
+}
+
+void flexinv_i_csc_matvec(const flexinv_i_csc *A, const double *X, flexinv_int ldx,
+                          flexinv_int k, double *Y, flexinv_int ldy)
+{
+    for (flexinv_int c = 0; c < k; c++) {
+        const double *x = X + c * ldx;
+        double *y = Y + c * ldy;
+        for (flexinv_int i = 0; i < A->n; i++) {
+            double s = 0.0;
+            for (flexinv_int p = A->colptr[i]; p < A->colptr[i + 1]; p++) {
+                s += A->val[p] * x[A->rowind[p]];
+            }
+            y[i] = s;
+        }
+    }
+}
+
+flexinv_int flexinv_i_csc_bandwidth(const flexinv_i_csc *A)
+{
+    flexinv_int kd = 0;
+    for (flexinv_int j = 0; j < A->n; j++) {
+        if (A->colptr[j + 1] > A->colptr[j]) {
+            flexinv_int d = A->rowind[A->colptr[j + 1] - 1] - j;
+            kd = d > kd ? d : kd;
+        }
+    }
+    return kd;
+}
+
+int flexinv_i_csc_is_diagonal(const flexinv_i_csc *A)
+{
+    for (flexinv_int j = 0; j < A->n; j++) {
+        for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+            if (A->rowind[p] != j) {
+                return 0;
+            }
+        }
+    }
+    return 1;
+}
+
+double flexinv_i_csc_diag(const flexinv_i_csc *A, flexinv_int j)
+{
+    for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+        if (A->rowind[p] == j) {
+            return A->val[p];
+        }
+    }
+    return 0.0;
+}
+
+void flexinv_i_csc_to_dense(const flexinv_i_csc *A, double *D)
+{
+    memset(D, 0, sizeof(double) * (size_t)A->n * (size_t)A->n);
+    for (flexinv_int j = 0; j < A->n; j++) {
+        for (flexinv_int p = A->colptr[j]; p < A->colptr[j + 1]; p++) {
+            D[A->rowind[p] + j * A->n] = A->val[p];
+        }
+    }
+}
