@@ -118,8 +118,10 @@ enum {
     FLEXINV_W_ILL_CONDITIONED = 1u << 1,  /**< K_II nearly singular (cond estimate above 1e12) */
     FLEXINV_W_NOT_REFINED = 1u << 2,      /**< refinement stopped before the residual reached its floor */
     FLEXINV_W_BASIS_NOT_ORTHOGONAL = 1u << 3, /**< caller basis far from M-orthogonal (info only) */
-    FLEXINV_W_PSD_UNCHECKED = 1u << 4   /**< large sparse M not tested for semidefiniteness
+    FLEXINV_W_PSD_UNCHECKED = 1u << 4,  /**< large sparse M not tested for semidefiniteness
                                              (build without the sparse backend) */
+    FLEXINV_W_NEAR_RIGID = 1u << 5      /**< lambda_1 < 1e-8 lambda_2: a near-rigid mode (very
+                                             soft boundary spring or a mechanism) */
 };
 
 /** Dof components of a node; also used to name rigid components
@@ -319,7 +321,8 @@ typedef struct flexinv_result {
     const double *R;           /**< N x r */
     /* Per-mode accuracy (eigen path; NULL for a caller basis). */
     const double *rel_residual;   /**< m, relative residual as in info.max_rel_residual */
-    const double *lambda_bound;   /**< m, bound on |lambda - lambda_exact| / lambda */
+    const double *lambda_bound;   /**< m, bound on |lambda - lambda_exact| / lambda_exact
+                                       (lambda = omega^2; Inf when nothing can be said) */
     const double *angle_bound;    /**< m, bound on sin of the angle to the exact eigenvector
                                        (or its cluster's invariant subspace), K-inner product */
     const double *M_of_bound;     /**< m, bound on ||M_of(:,i) - exact||_2 (first order) */

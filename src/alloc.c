@@ -6,10 +6,15 @@
  */
 #include "internal.h"
 
+#include <stdint.h>
 #include <stdlib.h>
 
-/* Header size keeps the payload aligned for double and long double. */
-#define HDR 16
+/* Payloads are aligned to 64 bytes whatever the hooks return, so that
+ * BLAS kernels take the same code path on every call: results are then
+ * bitwise repeatable. The original pointer and the size sit just before
+ * the payload. */
+#define ALIGN 64
+#define HDR (ALIGN + 2 * sizeof(size_t))
 
 int flexinv_i_mul_size(size_t a, size_t b, size_t *out)
 {
@@ -31,12 +36,15 @@ void *flexinv_i_alloc(flexinv_i_mem *mem, size_t bytes)
     if (!p) {
         return NULL;
     }
-    *(size_t *)p = bytes;
+    uintptr_t start = (uintptr_t)(p + 2 * sizeof(size_t));
+    unsigned char *q = p + 2 * sizeof(size_t) + ((ALIGN - start % ALIGN) % ALIGN);
+    ((size_t *)q)[-1] = bytes;
+    ((size_t *)q)[-2] = (size_t)(q - p);
     mem->now += bytes;
     if (mem->now > mem->peak) {
         mem->peak = mem->now;
     }
-    return p + HDR;
+    return q;
 }
 
 void *flexinv_i_calloc(flexinv_i_mem *mem, size_t count, size_t size)
@@ -59,8 +67,9 @@ void flexinv_i_free(flexinv_i_mem *mem, void *ptr)
     if (!ptr) {
         return;
     }
-    unsigned char *p = (unsigned char *)ptr - HDR;
-    mem->now -= *(size_t *)p;
+    unsigned char *q = (unsigned char *)ptr;
+    unsigned char *p = q - ((size_t *)q)[-2];
+    mem->now -= ((size_t *)q)[-1];
     if (mem->al.free) {
         mem->al.free(mem->al.user, p);
     } else {

@@ -37,6 +37,8 @@ static void ctx_free_all(flexinv_ctx *ctx)
     flexinv_i_free(mem, ctx->interior);
     flexinv_i_free(mem, ctx->R);
     flexinv_i_free(mem, ctx->MR_i);
+    flexinv_i_free(mem, ctx->MR_i_lo);
+    flexinv_i_free(mem, ctx->MR_i_abs);
     flexinv_i_free(mem, ctx->I_o);
     flexinv_i_free(mem, ctx->basis);
     flexinv_i_free(mem, ctx->res_block);
@@ -236,7 +238,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         /* Mode block: X, dd products (4), then per-mode figures (6 x m),
          * M_ff, K_ff scratch. */
         size_t nm = (size_t)n * (size_t)m;
-        scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(5 * nm + 8 * (size_t)m + 2 * (size_t)m * m), 1);
+        scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(5 * nm + 10 * (size_t)m + 2 * (size_t)m * m), 1);
         tdof = (flexinv_int *)flexinv_i_alloc(mem, sizeof(flexinv_int) * (size_t)m);
         if (!scratch || !tdof) {
             st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %lld modes of %lld dofs",
@@ -253,7 +255,9 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         md.lambda_bound = md.rel_residual + m;
         md.angle_bound = md.lambda_bound + m;
         md.ynorm_sq = md.angle_bound + m;
-        cscale = md.ynorm_sq + m;
+        md.kperp_tt = md.ynorm_sq + m;
+        md.mof_round = md.kperp_tt + m;
+        cscale = md.mof_round + m;
         Mff = cscale + m;
         Kff = Mff + (size_t)m * m;
 
@@ -342,7 +346,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
             memcpy((double *)res.angle_bound, md.angle_bound, sizeof(double) * (size_t)m);
             /* M_of_bound only when M_of is asked for (NULL skips it). */
             st = flexinv_i_bounds(ctx, fac, &md, tdof, res.M_of, Mff, (double *)res.M_of_bound,
-                                  (double *)res.M_ff_bound);
+                                  (double *)res.M_ff_bound, cscale);
             if (st != FLEXINV_OK) {
                 st = flexinv_i_fail(info, st, "no memory for the error bounds");
                 goto done;

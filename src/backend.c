@@ -96,21 +96,23 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
     flexinv_int p = plain ? 1 : (m < 5 ? 5 : m);
     flexinv_int k = m + p < n ? m + p : n;
     double *X0 = NULL;
+    double mu_rest = -1.0;
     double *plain_lambda = plain ? (double *)flexinv_i_alloc_mat(&ctx->mem, k, 1) : NULL;
     if (plain && !plain_lambda) {
         flexinv_i_factor_free(f);
         return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory");
     }
     if (b == FLEXINV_BACKEND_DENSE) {
-        st = flexinv_i_dense_start(ctx, f, m, &k, &X0, plain_lambda, &md->cond_M, info);
+        st = flexinv_i_dense_start(ctx, f, m, &k, &X0, plain_lambda, &md->cond_M, &mu_rest, info);
     } else {
         /* A loose tolerance suffices before refinement; the plain variant
          * converges Lanczos itself as far as it goes (as eigsh does). */
         md->cond_M = 0.0;
-        st = flexinv_i_lanczos_start(ctx, f, m, &k, &X0, plain_lambda, plain ? 1e-14 : 1e-8, info);
+        st = flexinv_i_lanczos_start(ctx, f, m, &k, &X0, plain_lambda, plain ? 1e-14 : 1e-8,
+                                     &mu_rest, info);
     }
     if (st == FLEXINV_OK) {
-        st = flexinv_i_refine(ctx, f, m, k, X0, plain_lambda, md, info);
+        st = flexinv_i_refine(ctx, f, m, k, X0, plain_lambda, mu_rest, md, info);
     }
     flexinv_i_free(&ctx->mem, plain_lambda);
     info->n_solves = f->solves;
@@ -118,7 +120,7 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
         flexinv_i_factor_free(f);
         return st;
     }
-    if (md->cond_K > 1e14) {
+    if (md->cond_K > 1e12) {
         md->warnings |= FLEXINV_W_ILL_CONDITIONED;
     }
     *fout = f;

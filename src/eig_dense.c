@@ -26,7 +26,7 @@
 
 flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_int m,
                                      flexinv_int *kio, double **X0, double *plain_lambda,
-                                     double *cond_M, flexinv_info *info)
+                                     double *cond_M, double *mu_rest, flexinv_info *info)
 {
     const flexinv_int n = f->n;
     flexinv_int k = *kio;
@@ -99,12 +99,11 @@ flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f, flex
             finite++;
         }
         if (mu_max <= 0.0 || finite < m) {
-            st = flexinv_i_fail(info, FLEXINV_E_TOO_MANY_MODES,
-                                "only %lld finite-frequency modes among the lowest %lld (M_II "
-                                "singular): ask for fewer modes",
-                                (long long)finite, (long long)k);
+            st = flexinv_i_fail_finite(ctx, finite, k, info);
             goto done;
         }
+        /* Every finite mode is in when some of the k are massless, or all n are. */
+        *mu_rest = (finite < k || k == n) ? 0.0 : -1.0;
         for (flexinv_int j = 0; j < k / 2; j++) {
             for (flexinv_int i = 0; i < n; i++) {
                 double t = Z[i + j * n];
@@ -154,6 +153,7 @@ flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f, flex
             goto done;
         }
         memcpy(plain_lambda, w, sizeof(double) * (size_t)k);
+        *mu_rest = k == n ? 0.0 : -1.0;
     }
     *X0 = Z;
     Z = NULL;

@@ -30,6 +30,26 @@ flexinv_status flexinv_i_fail_pivot(const flexinv_ctx *ctx, flexinv_int i, flexi
                           (long long)i + 1, where);
 }
 
+flexinv_status flexinv_i_fail_finite(const flexinv_ctx *ctx, flexinv_int finite, flexinv_int k,
+                                     flexinv_info *info)
+{
+    int massless = 0;
+    for (flexinv_int i = 0; i < ctx->Mii.n && !massless; i++) {
+        massless = flexinv_i_csc_diag(&ctx->Mii, i) == 0.0;
+    }
+    if (!massless) {
+        return flexinv_i_fail(info, FLEXINV_E_UNDERCONSTRAINED,
+                              "K_II singular to working precision: the lowest eigenvalue leaves "
+                              "only %lld of %lld others above rounding (a mechanism or a nearly "
+                              "free boundary); clamp more dofs",
+                              (long long)finite, (long long)k);
+    }
+    return flexinv_i_fail(info, FLEXINV_E_TOO_MANY_MODES,
+                          "only %lld finite-frequency modes among the lowest %lld (massless dofs "
+                          "in M_II): ask for fewer modes",
+                          (long long)finite, (long long)k);
+}
+
 void flexinv_i_factor_free(flexinv_i_factor *f)
 {
     if (!f) {

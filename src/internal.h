@@ -116,7 +116,9 @@ struct flexinv_ctx {
     unsigned char *is_bnode; /* n_nodes */
     flexinv_int *interior;  /* n_i global dofs */
     double *R;              /* N x r */
-    double *MR_i;           /* (M R)(I, :), n_i x r */
+    double *MR_i;           /* (M R)(I, :), n_i x r, double-double hi part */
+    double *MR_i_lo;        /* its lo part */
+    double *MR_i_abs;       /* (|M| |R|)(I, :), for rounding bounds */
     double *I_o;            /* r x r */
     double *basis;          /* caller basis, n_i x n_basis, or NULL */
     flexinv_int n_basis;
@@ -168,6 +170,10 @@ typedef struct flexinv_i_modes {
     double *lambda_bound; /* m */
     double *angle_bound;  /* m */
     double *ynorm_sq;     /* m, x^T K x for the mass-normalised x */
+    double *kperp_tt;     /* m, (K_perp^-1)_tt at the mode's normalisation dof, or 0 */
+    double *mof_round;    /* m, 2 eps || |(M R)_I|^T |x| ||, mass-normalised x */
+    double zperp;         /* ||K_perp^-1/2 (M R)_I||_F, K_perp^-1 = K^-1 - X Lambda^-1 X^T */
+    double lambda_floor;  /* lower bound of the eigenvalues outside the computed set */
     double mu_max;        /* 1 / lambda_1 */
     int steps;
     double cond_K, cond_M;
@@ -214,6 +220,11 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_factor_band(flexinv_ctx *ctx, const flex
                                                     flexinv_info *info);
 FLEXINV_HIDDEN flexinv_status flexinv_i_factor_sparse(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
                                                       flexinv_i_factor **out, flexinv_info *info);
+/* Fewer finite-frequency modes than asked among the k largest mu: massless
+ * dofs (M_II has zero diagonal entries) or, with M_II definite, a K_II
+ * singular to working precision. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_fail_finite(const flexinv_ctx *ctx, flexinv_int finite,
+                                                    flexinv_int k, flexinv_info *info);
 /* Message for a K_II that is not positive definite at interior dof i. */
 FLEXINV_HIDDEN flexinv_status flexinv_i_fail_pivot(const flexinv_ctx *ctx, flexinv_int i,
                                                    flexinv_info *info);
@@ -226,12 +237,12 @@ FLEXINV_HIDDEN void flexinv_i_describe_dof(const flexinv_ctx *ctx, flexinv_int i
 FLEXINV_HIDDEN flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f,
                                                     flexinv_int m, flexinv_int *k, double **X0,
                                                     double *plain_lambda, double *cond_M,
-                                                    flexinv_info *info);
+                                                    double *mu_rest, flexinv_info *info);
 /* Shift-invert Lanczos in the K-inner product (banded and sparse). */
 FLEXINV_HIDDEN flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f,
                                                       flexinv_int m, flexinv_int *k, double **X0,
                                                       double *ritz_lambda, double tol,
-                                                      flexinv_info *info);
+                                                      double *mu_rest, flexinv_info *info);
 /* Chooses the backend, factors K_II, finds and refines m modes (backend.c).
  * On success *f holds the factor for the bounds. */
 FLEXINV_HIDDEN flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m,
@@ -239,10 +250,18 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_in
                                                     flexinv_info *info);
 /* Refinement (robust) or evaluation (plain_lambda given) of the k starting
  * vectors X0 (taken over and freed), and the bounds of the m wanted modes. */
+/* mu_rest: upper bound of mu = 1/lambda over the modes not among the k
+ * (0 when every finite mode is among them), or negative when unknown. */
 FLEXINV_HIDDEN flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f,
                                                flexinv_int m, flexinv_int k, double *X0,
-                                               const double *plain_lambda, flexinv_i_modes *out,
-                                               flexinv_info *info);
+                                               const double *plain_lambda, double mu_rest,
+                                               flexinv_i_modes *out, flexinv_info *info);
+/* Interior dof at which a mode is normalised (scale-invariant), -1 for
+ * mass normalisation. */
+FLEXINV_HIDDEN flexinv_int flexinv_i_norm_dof(const flexinv_ctx *ctx, const double *x);
+/* Y = |A| |X| for k columns. */
+FLEXINV_HIDDEN void flexinv_i_csc_absmatvec(const flexinv_i_csc *A, const double *X,
+                                            flexinv_int k, double *Y);
 /* ||L^-1 P S V||_F^2 for an n_i x k block: sum of v^T K_II^-1 v. */
 FLEXINV_HIDDEN flexinv_status flexinv_i_kinv_quad(flexinv_i_factor *f, const double *V,
                                                   flexinv_int k, double *out);
@@ -259,6 +278,7 @@ FLEXINV_HIDDEN void flexinv_i_coupling(const flexinv_ctx *ctx, const double *X, 
 FLEXINV_HIDDEN flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_factor *f,
                                                const flexinv_i_modes *md, const flexinv_int *t,
                                                const double *Mof, const double *Mff,
-                                               double *Mof_b, double *Mff_b);
+                                               double *Mof_b, double *Mff_b,
+                                               const double *cscale);
 
 #endif

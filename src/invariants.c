@@ -49,6 +49,19 @@ static flexinv_int interior_index(const flexinv_ctx *ctx, flexinv_int g)
     return -1;
 }
 
+flexinv_int flexinv_i_norm_dof(const flexinv_ctx *ctx, const double *x)
+{
+    switch (ctx->set.normalization) {
+    case FLEXINV_NORM_DOF:
+        return interior_index(ctx, ctx->set.norm_node * ctx->ndpn +
+                                       ctx->slot[ctx->set.norm_component]);
+    case FLEXINV_NORM_MAX:
+        return max_index(x, ctx->n_i);
+    default:
+        return -1;
+    }
+}
+
 /* Scale factors c_j and the normalisation dof t_j of each mode. */
 flexinv_status flexinv_i_normalize(const flexinv_ctx *ctx, flexinv_i_modes *md, double *c,
                                    flexinv_int *t, flexinv_info *info)
@@ -115,71 +128,52 @@ void flexinv_i_project(flexinv_int n, flexinv_int m, const double *X, const doub
     }
 }
 
-/* M_of = (M R)(I,:)^T X. */
+/* M_of = (M R)(I,:)^T X, each entry a double-double dot product. */
 void flexinv_i_coupling(const flexinv_ctx *ctx, const double *X, flexinv_int m, double *Mof)
 {
-    if (ctx->r == 0 || m == 0) {
-        return;
-    }
-    if (ctx->n_i == 0) {
-        for (flexinv_int i = 0; i < ctx->r * m; i++) {
-            Mof[i] = 0.0;
+    const flexinv_int n = ctx->n_i, r = ctx->r;
+    for (flexinv_int j = 0; j < m; j++) {
+        for (flexinv_int a = 0; a < r; a++) {
+            Mof[a + j * r] =
+                n ? flexinv_i_dot_dd(n, X + j * n, ctx->MR_i + a * n, ctx->MR_i_lo + a * n) : 0.0;
         }
-        return;
     }
-    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)ctx->r, (int)m, (int)ctx->n_i, 1.0,
-                ctx->MR_i, (int)ctx->n_i, X, (int)ctx->n_i, 0.0, Mof, (int)ctx->r);
 }
 
 /* First-order bounds on the M_of columns and the M_ff diagonal of the
- * normalised modes. delta y has norm <= angle ||y||, ||y||^2 = x^T K x;
- * M_of moves by (L^-1 S (M R)_I)^T delta y; the scale 1/x_t moves by
- * sqrt((K^-1)_tt) ||delta y|| / |x_t|; the M-component of delta x along x
- * is second order (delta y is K- and M-orthogonal to y at first order). */
+ * normalised modes. The error delta x of mode j has K-norm at most
+ * angle ||x||_K and, at first order, lies outside the span of the computed
+ * Ritz vectors, where K^-1 acts as K_perp^-1 = K^-1 - X Lambda^-1 X^T
+ * (refine.c). Hence |(M R)_I^T delta x| <= ||K_perp^-1/2 (M R)_I||_F angle
+ * ||x||_K; the scale 1/x_t moves by sqrt((K_perp^-1)_tt) angle ||x||_K / |x_t|;
+ * and the M-norm of delta x is at most angle ||x||_K / sqrt(lambda_floor).
+ * Rounding of the stored vector adds 2 eps |(M R)_I|^T |x|. */
 flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_factor *f,
                                 const flexinv_i_modes *md, const flexinv_int *t,
                                 const double *Mof, const double *Mff, double *Mof_b,
-                                double *Mff_b)
+                                double *Mff_b, const double *cscale)
 {
     const flexinv_int n = ctx->n_i, r = ctx->r;
-    double zf = 0.0;
-    flexinv_status st;
-    if (Mof && r > 0 && (st = flexinv_i_kinv_quad(f, ctx->MR_i, r, &zf)) != FLEXINV_OK) {
-        return st;
-    }
-    double kinv_tt = 0.0;
-    flexinv_int t_prev = -1;
+    (void)f;
     for (flexinv_int j = 0; j < md->m; j++) {
         double ynorm = sqrt(fmax(md->ynorm_sq[j], 0.0));
         double dy = md->angle_bound[j] * ynorm;
         double scale = 0.0;
         if (t[j] >= 0) {
-            if (t[j] != t_prev) {
-                /* (K^-1)_tt = ||L^-1 P S e_t||^2. */
-                double *e = flexinv_i_calloc(&ctx->mem, (size_t)n, sizeof(double));
-                if (!e) {
-                    return FLEXINV_E_NOMEM;
-                }
-                e[t[j]] = 1.0;
-                st = flexinv_i_kinv_quad(f, e, 1, &kinv_tt);
-                flexinv_i_free(&ctx->mem, e);
-                if (st != FLEXINV_OK) {
-                    return st;
-                }
-            }
-            t_prev = t[j];
-            scale = sqrt(kinv_tt) * dy / fabs(md->X[t[j] + j * n]);
+            scale = sqrt(fmax(md->kperp_tt[j], 0.0)) * dy / fabs(md->X[t[j] + j * n]);
         }
         double mff = Mff[j + j * md->m];
+        double c = fabs(cscale[j]);
         if (Mof) {
             double colnorm = 0.0;
             for (flexinv_int i = 0; i < r; i++) {
                 colnorm += Mof[i + j * r] * Mof[i + j * r];
             }
             colnorm = sqrt(colnorm);
-            Mof_b[j] = sqrt(zf) * dy + colnorm * scale + 4.0 * DBL_EPSILON * colnorm;
+            Mof_b[j] = md->zperp * dy + colnorm * scale + c * md->mof_round[j] +
+                       4.0 * DBL_EPSILON * colnorm;
         }
-        Mff_b[j] = 2.0 * mff * scale + dy * dy * md->mu_max + 4.0 * DBL_EPSILON * mff;
+        Mff_b[j] = 2.0 * mff * scale + dy * dy / md->lambda_floor + 4.0 * DBL_EPSILON * mff;
     }
     return FLEXINV_OK;
 }

@@ -62,7 +62,7 @@ static void reorth(flexinv_int n, flexinv_int j, const double *V, double *w, dou
 
 flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_int m,
                                        flexinv_int *kio, double **X0, double *ritz_lambda,
-                                       double tol, flexinv_info *info)
+                                       double tol, double *mu_rest, flexinv_info *info)
 {
     const flexinv_int n = f->n;
     flexinv_int k = *kio;
@@ -166,12 +166,12 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
         finite++;
     }
     if (!(mu_max > 0.0) || finite < m) {
-        st = flexinv_i_fail(info, FLEXINV_E_TOO_MANY_MODES,
-                            "only %lld finite-frequency modes among the lowest %lld (M_II "
-                            "singular): ask for fewer modes",
-                            (long long)finite, (long long)k);
+        st = flexinv_i_fail_finite(ctx, finite, k, info);
         goto done;
     }
+    /* All finite modes are in when the Krylov space is exhausted or holds
+     * massless Ritz values among the k. */
+    *mu_rest = (finite < k || nsteps == n) ? 0.0 : -1.0;
     k = finite;
     Y = flexinv_i_alloc_mat(mem, n, k);
     if (!Y) {

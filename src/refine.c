@@ -46,6 +46,77 @@ typedef struct refine_ws {
     lapack_int lwork;
 } refine_ws;
 
+/* Eigenvalues (ascending, in ev) and eigenvectors (columns of V) of the
+ * symmetric k x k A (lower triangle used, destroyed) by cyclic Jacobi. */
+static void jacobi(flexinv_int k, double *A, double *V, double *ev)
+{
+    for (flexinv_int j = 0; j < k; j++) {
+        for (flexinv_int i = 0; i < j; i++) {
+            A[i + j * k] = A[j + i * k];
+        }
+        for (flexinv_int i = 0; i < k; i++) {
+            V[i + j * k] = i == j ? 1.0 : 0.0;
+        }
+    }
+    for (int sweep = 0; sweep < 60; sweep++) {
+        int rotated = 0;
+        for (flexinv_int p = 0; p < k; p++) {
+            for (flexinv_int q = p + 1; q < k; q++) {
+                double apq = A[p + q * k], app = A[p + p * k], aqq = A[q + q * k];
+                /* Negligible relative to the geometric mean of the diagonal. */
+                if (fabs(apq) <= DBL_EPSILON * 0.25 * sqrt(fabs(app * aqq)) || apq == 0.0) {
+                    continue;
+                }
+                rotated = 1;
+                double tau = (aqq - app) / (2.0 * apq);
+                double t = (tau >= 0 ? 1.0 : -1.0) / (fabs(tau) + sqrt(1.0 + tau * tau));
+                double c = 1.0 / sqrt(1.0 + t * t), sn = t * c;
+                for (flexinv_int r = 0; r < k; r++) {
+                    double arp = A[r + p * k], arq = A[r + q * k];
+                    A[r + p * k] = c * arp - sn * arq;
+                    A[r + q * k] = sn * arp + c * arq;
+                }
+                for (flexinv_int r = 0; r < k; r++) {
+                    double apr = A[p + r * k], aqr = A[q + r * k];
+                    A[p + r * k] = c * apr - sn * aqr;
+                    A[q + r * k] = sn * apr + c * aqr;
+                }
+                A[p + q * k] = A[q + p * k] = 0.0;
+                for (flexinv_int r = 0; r < k; r++) {
+                    double vrp = V[r + p * k], vrq = V[r + q * k];
+                    V[r + p * k] = c * vrp - sn * vrq;
+                    V[r + q * k] = sn * vrp + c * vrq;
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    /* Selection sort into ascending order (k is small). */
+    for (flexinv_int j = 0; j < k; j++) {
+        ev[j] = A[j + j * k];
+    }
+    for (flexinv_int j = 0; j < k; j++) {
+        flexinv_int best = j;
+        for (flexinv_int i = j + 1; i < k; i++) {
+            if (ev[i] < ev[best]) {
+                best = i;
+            }
+        }
+        if (best != j) {
+            double t = ev[j];
+            ev[j] = ev[best];
+            ev[best] = t;
+            for (flexinv_int r = 0; r < k; r++) {
+                t = V[r + j * k];
+                V[r + j * k] = V[r + best * k];
+                V[r + best * k] = t;
+            }
+        }
+    }
+}
+
 /* Rayleigh-Ritz on span(X) with dd projections; on return X holds the
  * M-orthonormal Ritz vectors with fresh dd products, theta their dd
  * Rayleigh quotients and Rs the dd residuals K x - theta M x. */
@@ -61,16 +132,24 @@ static flexinv_status ritz(const flexinv_i_csc *Kc, const flexinv_i_csc *Mc, ref
             w->Br[i + j * k] = flexinv_i_dot_dd(n, w->X + i * n, w->MXh + j * n, w->MXl + j * n);
         }
     }
+    /* B = L L^T, A' = L^-1 A L^-T, then cyclic Jacobi on A': Jacobi keeps
+     * the relative accuracy of a nearly diagonal, strongly graded A' (Demmel
+     * and Veselic, SIAM J. Matrix Anal. Appl. 13, 1992), where a
+     * tridiagonal driver would mix a low mode with the others at the level
+     * of eps lambda_max / gap. */
     lapack_int one = 1, lk = (lapack_int)k, linfo = 0;
-    LAPACK_dsygv(&one, "V", "L", &lk, w->Ar, &lk, w->Br, &lk, w->w, w->work, &w->lwork, &linfo);
+    LAPACK_dpotrf("L", &lk, w->Br, &lk, &linfo);
     if (linfo != 0) {
         info->backend_code = linfo;
-        return linfo > k ? flexinv_i_fail(info, FLEXINV_E_NO_CONVERGENCE,
-                                          "refinement basis lost M-rank (dsygv INFO = %d)",
-                                          (int)linfo)
-                         : flexinv_i_fail(info, FLEXINV_E_NO_CONVERGENCE,
-                                          "Rayleigh-Ritz step failed (dsygv INFO = %d)", (int)linfo);
+        return flexinv_i_fail(info, FLEXINV_E_NO_CONVERGENCE,
+                              "refinement basis lost M-rank (Cholesky of X^T M X, INFO = %d)",
+                              (int)linfo);
     }
+    LAPACK_dsygst(&one, "L", &lk, w->Ar, &lk, w->Br, &lk, &linfo);
+    jacobi(k, w->Ar, w->T, w->w);
+    /* Eigenvectors of the pencil: L^-T V, ascending eigenvalues. */
+    LAPACK_dtrtrs("L", "T", "N", &lk, &lk, w->Br, &lk, w->T, &lk, &linfo);
+    memcpy(w->Ar, w->T, sizeof(double) * (size_t)k * (size_t)k);
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)k, (int)k, 1.0, w->X,
                 (int)n, w->Ar, (int)k, 0.0, w->T, (int)n);
     memcpy(w->X, w->T, sizeof(double) * (size_t)n * (size_t)k);
@@ -104,9 +183,95 @@ static flexinv_status residual_norms(flexinv_i_factor *f, refine_ws *w)
     return st;
 }
 
+/* The complement terms of the M_of and M_ff bounds (invariants.c):
+ * K_perp^-1 = K^-1 - X Lambda^-1 X^T over the k M-orthonormal Ritz vectors,
+ * applied as K^-1 (I - M X X^T) so that no difference of large quadratic
+ * forms is taken: ||L^-1 P S (v - M X X^T v)||^2 = v^T K_perp^-1 v. */
+static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_ws *w,
+                                 flexinv_int m, int plain, flexinv_i_modes *out,
+                                 flexinv_info *info)
+{
+    /* The plain driver's vectors are not Ritz vectors of the stored
+     * pencil, so their errors may lie along the other modes too: the
+     * whole K^-1 applies (no projection). */
+    const flexinv_int n = w->n, k = plain ? 0 : w->k, r = ctx->r;
+    flexinv_int cols = r > m ? r : m;
+    double *V = flexinv_i_alloc_mat(&ctx->mem, n, cols ? cols : 1);
+    double *c = flexinv_i_alloc_mat(&ctx->mem, w->k, cols ? cols : 1);
+    flexinv_status st = FLEXINV_OK;
+    if (!V || !c) {
+        st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the error bounds");
+        goto out;
+    }
+    /* Rounding: of the stored vector (twice, with the normalisation) and
+     * of the coordinates' offsets in R, both through |M| |R|. */
+    for (flexinv_int j = 0; j < m; j++) {
+        double s = 0.0;
+        for (flexinv_int a = 0; a < r; a++) {
+            double t = 0.0;
+            for (flexinv_int i = 0; i < n; i++) {
+                t += ctx->MR_i_abs[i + a * n] * fabs(w->X[i + j * n]);
+            }
+            s += t * t;
+        }
+        out->mof_round[j] = 4.0 * DBL_EPSILON * sqrt(s);
+    }
+    out->zperp = 0.0;
+    if (r > 0) {
+        memcpy(V, ctx->MR_i, sizeof(double) * (size_t)n * (size_t)r);
+        if (k > 0) {
+            cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)k, (int)r, (int)n, 1.0,
+                        w->X, (int)n, V, (int)n, 0.0, c, (int)k);
+            cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)r, (int)k, -1.0,
+                        w->MXh, (int)n, c, (int)k, 1.0, V, (int)n);
+        }
+        if ((st = f->ops->half(f, V, r)) != FLEXINV_OK) {
+            goto out;
+        }
+        double s = 0.0;
+        for (size_t i = 0; i < (size_t)n * (size_t)r; i++) {
+            s += V[i] * V[i];
+        }
+        out->zperp = sqrt(s);
+    }
+    /* (K_perp^-1)_tt at each mode's normalisation dof. */
+    memset(V, 0, sizeof(double) * (size_t)n * (size_t)m);
+    for (flexinv_int j = 0; j < m; j++) {
+        flexinv_int t = flexinv_i_norm_dof(ctx, w->X + j * n);
+        out->kperp_tt[j] = 0.0;
+        if (t < 0) {
+            continue;
+        }
+        double *v = V + j * n;
+        v[t] = 1.0;
+        for (flexinv_int l = 0; l < k; l++) {
+            double xt = w->X[t + l * n];
+            for (flexinv_int i = 0; i < n; i++) {
+                v[i] -= w->MXh[i + l * n] * xt;
+            }
+        }
+    }
+    if (m > 0 && ctx->set.normalization != FLEXINV_NORM_MASS) {
+        if ((st = f->ops->half(f, V, m)) != FLEXINV_OK) {
+            goto out;
+        }
+        for (flexinv_int j = 0; j < m; j++) {
+            double s = 0.0;
+            for (flexinv_int i = 0; i < n; i++) {
+                s += V[i + j * n] * V[i + j * n];
+            }
+            out->kperp_tt[j] = s;
+        }
+    }
+out:
+    flexinv_i_free(&ctx->mem, V);
+    flexinv_i_free(&ctx->mem, c);
+    return st;
+}
+
 flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_int m,
                                 flexinv_int k, double *X0, const double *plain_lambda,
-                                flexinv_i_modes *out, flexinv_info *info)
+                                double mu_rest, flexinv_i_modes *out, flexinv_info *info)
 {
     const flexinv_int n = f->n;
     const int plain = plain_lambda != NULL;
@@ -218,8 +383,29 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
         out->steps = steps;
     }
 
+    /* K_II singular to working precision (a mechanism, or a boundary
+     * spring far softer than the structure): the lowest eigenvalue sits at
+     * the rounding level of the next one. */
+    if (k >= 2 && ws.theta[0] <= 1e3 * DBL_EPSILON * ws.theta[1]) {
+        st = flexinv_i_fail(info, FLEXINV_E_UNDERCONSTRAINED,
+                            "K_II singular to working precision: lambda_1 = %.3g is %.2g times "
+                            "lambda_2 (a mechanism or a nearly free boundary); clamp more dofs",
+                            ws.theta[0], ws.theta[0] / ws.theta[1]);
+        goto done;
+    }
+    if (k >= 2 && ws.theta[0] < 1e-8 * ws.theta[1]) {
+        out->warnings |= FLEXINV_W_NEAR_RIGID;
+        flexinv_i_log(ctx, FLEXINV_LOG_WARN,
+                      "lambda_1 / lambda_2 = %.2g: a near-rigid mode (soft boundary or mechanism)",
+                      ws.theta[0] / ws.theta[1]);
+    }
+    /* Lowest eigenvalue outside the computed set: above the largest Ritz
+     * value less its bound (Ritz values bound from above). */
+    out->lambda_floor = ws.theta[k - 1] * (1.0 - fmin(ws.rho[k - 1], 0.5));
+
     /* Bounds and reported values for the m wanted modes. */
     out->mu_max = 1.0 / ws.theta[0];
+    flexinv_i_csc_absmatvec(Kc, ws.X, m, ws.T);
     for (flexinv_int j = 0; j < m; j++) {
         double lam = plain ? plain_lambda[j] : ws.theta[j];
         double theta = ws.theta[j], mu = 1.0 / theta, eta = mu * ws.rho[j];
@@ -244,7 +430,8 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
         if (hi + 1 < k) {
             gap = fmin(gap, mu - 1.0 / ws.theta[hi + 1] - ws.rho[hi + 1] / ws.theta[hi + 1]);
         } else if (k < n) {
-            gap = 0.0; /* nothing known below the cluster */
+            /* Below the cluster: the known bound of the rest, else nothing. */
+            gap = mu_rest >= 0.0 ? fmin(gap, mu - mu_rest) : 0.0;
         }
         double lb = ws.rho[j];
         double ab = 1.0;
@@ -252,13 +439,26 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             lb = fmin(lb, eta * eta / (gap * mu));
             ab = fmin(1.0, eta / gap);
         }
-        lb = lb / (1.0 - fmin(lb, 0.5)) + fabs(lam - theta) / theta + 2.0 * DBL_EPSILON;
+        /* lb bounds |mu - mu*| / mu = |lambda - lambda*| / lambda* for the
+         * Rayleigh quotient theta; the reported value adds its distance. */
+        if (lb >= 1.0) {
+            lb = INFINITY;
+        } else {
+            lb += fabs(lam - theta) * (1.0 + lb) / theta;
+        }
         out->lambda[j] = lam;
-        out->lambda_bound[j] = lb;
-        out->angle_bound[j] = fmax(ab, DBL_EPSILON);
+        out->lambda_bound[j] = lb + 2.0 * DBL_EPSILON;
         out->ynorm_sq[j] = flexinv_i_dot_dd(n, ws.X + j * n, ws.KXh + j * n, ws.KXl + j * n);
+        /* The stored vector is rounded (twice, with the normalisation): its
+         * K-norm angle to the exact one is at least 2 eps || |x| ||_K. */
+        double axkx = 0.0;
+        for (flexinv_int i = 0; i < n; i++) {
+            axkx += fabs(ws.X[i + j * n]) * ws.T[i + j * n];
+        }
+        double round = 2.0 * DBL_EPSILON * sqrt(axkx / out->ynorm_sq[j]);
+        out->angle_bound[j] = fmin(1.0, ab + round + DBL_EPSILON);
         /* Relative residual of the reported value, Frobenius matrix norms. */
-        double *r = ws.T;
+        double *r = ws.Rs;
         flexinv_i_residual_dd(n, ws.KXh + j * n, ws.KXl + j * n, lam, ws.MXh + j * n,
                               ws.MXl + j * n, r);
         double rn = 0.0, xn = 0.0;
@@ -267,6 +467,12 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             xn += ws.X[i + j * n] * ws.X[i + j * n];
         }
         out->rel_residual[j] = sqrt(rn) / ((Kc->fro + fabs(lam) * Mc->fro) * sqrt(xn));
+    }
+    if (plain) {
+        out->lambda_floor = ws.theta[0] * (1.0 - fmin(ws.rho[0], 0.5));
+    }
+    if ((st = perp_terms(ctx, f, &ws, m, plain, out, info)) != FLEXINV_OK) {
+        goto done;
     }
     memcpy(out->X, ws.X, sizeof(double) * (size_t)n * (size_t)m);
     memcpy(out->KXhi, ws.KXh, sizeof(double) * (size_t)n * (size_t)m);

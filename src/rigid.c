@@ -16,6 +16,7 @@
 #include "lapack_decl.h"
 
 #include <math.h>
+#include <string.h>
 
 /* Displacement of component c under unit rigid motion j at offset d. */
 static double rigid_entry(int c, int j, const double d[3])
@@ -131,8 +132,10 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, const flexinv_i_csc *Kf,
     ctx->R = flexinv_i_alloc_mat(&ctx->mem, n, r);
     double *W = flexinv_i_alloc_mat(&ctx->mem, n, r);
     ctx->MR_i = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, r);
+    ctx->MR_i_lo = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, r);
+    ctx->MR_i_abs = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, r);
     ctx->I_o = flexinv_i_alloc_mat(&ctx->mem, r, r);
-    if (!ctx->R || !W || !ctx->MR_i || !ctx->I_o) {
+    if (!ctx->R || !W || !ctx->MR_i || !ctx->MR_i_lo || !ctx->MR_i_abs || !ctx->I_o) {
         flexinv_i_free(&ctx->mem, W);
         return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for R (%lld x %d)", (long long)n,
                               r);
@@ -149,12 +152,29 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, const flexinv_i_csc *Kf,
             }
         }
     }
+    /* A rotation the layout could carry but the geometry cannot (every
+     * node on the axis, e.g. rx of a straight beam along x with uy,uz)
+     * gives a zero column: it is not a rigid motion of this model. */
+    int kept = 0;
+    for (int j = 0; j < r; j++) {
+        int nonzero = 0;
+        for (flexinv_int i = 0; i < n && !nonzero; i++) {
+            nonzero = ctx->R[i + j * n] != 0.0;
+        }
+        if (nonzero) {
+            if (kept != j) {
+                memcpy(ctx->R + kept * n, ctx->R + j * n, sizeof(double) * (size_t)n);
+            }
+            ctx->rigid[kept++] = ctx->rigid[j];
+        }
+    }
+    r = kept;
+    ctx->r = r;
     if (n > INT32_MAX) {
         flexinv_i_free(&ctx->mem, W);
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "N = %lld exceeds the BLAS integer",
                               (long long)n);
     }
-    const int in = (int)n;
 
     /* Rigid-body check with Frobenius norms. */
     double rnorm = 0.0, krnorm = 0.0;
@@ -179,15 +199,23 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, const flexinv_i_csc *Kf,
         return st;
     }
 
-    /* M R once: its boundary and interior rows give I_o and M_of. */
+    /* M R once, in double-double: its interior rows give M_of, and I_o
+     * follows from R^T (M R) without the rounding of a double product;
+     * |M| |R| bounds the rounding of both. */
     if (r > 0) {
-        flexinv_i_csc_matvec(Mf, ctx->R, n, r, W, n);
-        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, r, r, in, 1.0, ctx->R, in, W, in, 0.0,
-                    ctx->I_o, r);
-        /* Exact symmetry of the reported I_o. */
+        double *Wlo = flexinv_i_alloc_mat(&ctx->mem, n, r);
+        double *Wabs = flexinv_i_alloc_mat(&ctx->mem, n, r);
+        if (!Wlo || !Wabs) {
+            flexinv_i_free(&ctx->mem, Wlo);
+            flexinv_i_free(&ctx->mem, Wabs);
+            flexinv_i_free(&ctx->mem, W);
+            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for M R");
+        }
+        flexinv_i_matvec_dd(Mf, ctx->R, r, W, Wlo);
+        flexinv_i_csc_absmatvec(Mf, ctx->R, r, Wabs);
         for (int j = 0; j < r; j++) {
-            for (int i = j + 1; i < r; i++) {
-                double s = 0.5 * (ctx->I_o[i + j * r] + ctx->I_o[j + i * r]);
+            for (int i = j; i < r; i++) {
+                double s = flexinv_i_dot_dd(n, ctx->R + i * n, W + j * n, Wlo + j * n);
                 ctx->I_o[i + j * r] = s;
                 ctx->I_o[j + i * r] = s;
             }
@@ -195,8 +223,12 @@ flexinv_status flexinv_i_rigid_setup(flexinv_ctx *ctx, const flexinv_i_csc *Kf,
         for (flexinv_int i = 0; i < ctx->n_i; i++) {
             for (int j = 0; j < r; j++) {
                 ctx->MR_i[i + j * ctx->n_i] = W[ctx->interior[i] + j * n];
+                ctx->MR_i_lo[i + j * ctx->n_i] = Wlo[ctx->interior[i] + j * n];
+                ctx->MR_i_abs[i + j * ctx->n_i] = Wabs[ctx->interior[i] + j * n];
             }
         }
+        flexinv_i_free(&ctx->mem, Wlo);
+        flexinv_i_free(&ctx->mem, Wabs);
     }
     flexinv_i_free(&ctx->mem, W);
     return FLEXINV_OK;

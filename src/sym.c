@@ -373,6 +373,21 @@ void flexinv_i_csc_matvec(const flexinv_i_csc *A, const double *X, flexinv_int l
     }
 }
 
+void flexinv_i_csc_absmatvec(const flexinv_i_csc *A, const double *X, flexinv_int k, double *Y)
+{
+    for (flexinv_int c = 0; c < k; c++) {
+        const double *x = X + c * A->n;
+        double *y = Y + c * A->n;
+        for (flexinv_int i = 0; i < A->n; i++) {
+            double s = 0.0;
+            for (flexinv_int p = A->colptr[i]; p < A->colptr[i + 1]; p++) {
+                s += fabs(A->val[p] * x[A->rowind[p]]);
+            }
+            y[i] = s;
+        }
+    }
+}
+
 flexinv_int flexinv_i_csc_bandwidth(const flexinv_i_csc *A)
 {
     flexinv_int kd = 0;
