@@ -238,7 +238,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         /* Mode block: X, dd products (4), then per-mode figures (6 x m),
          * M_ff, K_ff scratch. */
         size_t nm = (size_t)n * (size_t)m;
-        scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(5 * nm + 10 * (size_t)m + 2 * (size_t)m * m), 1);
+        scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(5 * nm + 13 * (size_t)m + 2 * (size_t)m * m), 1);
         tdof = (flexinv_int *)flexinv_i_alloc(mem, sizeof(flexinv_int) * (size_t)m);
         if (!scratch || !tdof) {
             st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %lld modes of %lld dofs",
@@ -257,7 +257,10 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         md.ynorm_sq = md.angle_bound + m;
         md.kperp_tt = md.ynorm_sq + m;
         md.mof_round = md.kperp_tt + m;
-        cscale = md.mof_round + m;
+        md.mof_delta = md.mof_round + m;
+        md.tip_delta = md.mof_delta + m;
+        md.rest_knorm = md.tip_delta + m;
+        cscale = md.rest_knorm + m;
         Mff = cscale + m;
         Kff = Mff + (size_t)m * m;
 
@@ -276,7 +279,13 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
             if ((st = flexinv_i_normalize(ctx, &md, cscale, tdof, info)) != FLEXINV_OK) {
                 goto done;
             }
-            flexinv_i_scale_modes(n, &md, cscale);
+            double *work = flexinv_i_alloc_mat(mem, 2 * n, 1);
+            if (!work) {
+                st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the normalisation");
+                goto done;
+            }
+            flexinv_i_scale_modes(ctx, &md, cscale, work);
+            flexinv_i_free(mem, work);
             for (flexinv_int j = 0; j < m; j++) {
                 md.ynorm_sq[j] *= cscale[j] * cscale[j];
             }

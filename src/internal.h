@@ -94,6 +94,13 @@ FLEXINV_HIDDEN void flexinv_i_residual_dd(flexinv_int n, const double *ahi, cons
                                           double t, const double *bhi, const double *blo,
                                           double *r);
 
+/* y <- y - (thi + tlo)(bhi + blo), in double-double. */
+FLEXINV_HIDDEN void flexinv_i_axpy_dd(flexinv_int n, double thi, double tlo, const double *bhi,
+                                      const double *blo, double *yhi, double *ylo);
+/* x^T (yhi + ylo) as a double-double (hi, lo). */
+FLEXINV_HIDDEN void flexinv_i_dot_dd2(flexinv_int n, const double *x, const double *yhi,
+                                      const double *ylo, double *hi, double *lo);
+
 /* ---- the context -------------------------------------------------------- */
 
 struct flexinv_ctx {
@@ -171,7 +178,12 @@ typedef struct flexinv_i_modes {
     double *angle_bound;  /* m */
     double *ynorm_sq;     /* m, x^T K x for the mass-normalised x */
     double *kperp_tt;     /* m, (K_perp^-1)_tt at the mode's normalisation dof, or 0 */
-    double *mof_round;    /* m, 2 eps || |(M R)_I|^T |x| ||, mass-normalised x */
+    double *mof_round;    /* m, 4 eps || (|M| |R|)_I^T |x| ||, mass-normalised x */
+    double *mof_delta;    /* m, ||(M R)_I^T K^-1 r||: first-order change of M_of (robust) */
+    double *tip_delta;    /* m, |(K^-1 r)_t| at the normalisation dof (robust) */
+    double *rest_knorm;   /* m, K-norm of the error beyond K^-1 r (robust): first-order
+                             remainder plus second-order terms */
+    int first_order;      /* the three above are valid (Ritz vectors, robust method) */
     double zperp;         /* ||K_perp^-1/2 (M R)_I||_F, K_perp^-1 = K^-1 - X Lambda^-1 X^T */
     double lambda_floor;  /* lower bound of the eigenvalues outside the computed set */
     double mu_max;        /* 1 / lambda_1 */
@@ -270,7 +282,9 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_kinv_quad(flexinv_i_factor *f, const dou
 
 FLEXINV_HIDDEN flexinv_status flexinv_i_normalize(const flexinv_ctx *ctx, flexinv_i_modes *md,
                                                   double *c, flexinv_int *t, flexinv_info *info);
-FLEXINV_HIDDEN void flexinv_i_scale_modes(flexinv_int n, flexinv_i_modes *md, const double *c);
+/* work: 2 n_i doubles. */
+FLEXINV_HIDDEN void flexinv_i_scale_modes(const flexinv_ctx *ctx, flexinv_i_modes *md,
+                                          const double *c, double *work);
 FLEXINV_HIDDEN void flexinv_i_project(flexinv_int n, flexinv_int m, const double *X,
                                       const double *Yhi, const double *Ylo, double *P);
 FLEXINV_HIDDEN void flexinv_i_coupling(const flexinv_ctx *ctx, const double *X, flexinv_int m,

@@ -102,9 +102,30 @@ flexinv_status flexinv_i_normalize(const flexinv_ctx *ctx, flexinv_i_modes *md, 
     return FLEXINV_OK;
 }
 
-/* Scale X, its products, in place by c. */
-void flexinv_i_scale_modes(flexinv_int n, flexinv_i_modes *md, const double *c)
+/* Scale X, its products, in place by c. The rounding of each scaled
+ * entry, e_i = fl(c x_i) - c x_i, is known exactly (FMA); its K-norm
+ * relative to that of c x is added to the angle bound (it is correlated
+ * along smooth modes, so the actual value is far below a worst case). */
+void flexinv_i_scale_modes(const flexinv_ctx *ctx, flexinv_i_modes *md, const double *c,
+                           double *work)
 {
+    const flexinv_int n = ctx->n_i;
+    for (flexinv_int j = 0; j < md->m; j++) {
+        const double *x = md->X + j * n;
+        for (flexinv_int i = 0; i < n; i++) {
+            double p = c[j] * x[i];
+            work[i] = -fma(c[j], x[i], -p);
+        }
+        flexinv_i_csc_matvec(&ctx->Kii, work, n, 1, work + n, n);
+        double eke = 0.0;
+        for (flexinv_int i = 0; i < n; i++) {
+            eke += work[i] * work[i + n];
+        }
+        double xkx = c[j] * c[j] * md->ynorm_sq[j];
+        if (xkx > 0.0) {
+            md->angle_bound[j] = fmin(1.0, md->angle_bound[j] + sqrt(fmax(eke, 0.0) / xkx));
+        }
+    }
     double *arr[5] = {md->X, md->KXhi, md->KXlo, md->MXhi, md->MXlo};
     for (flexinv_int j = 0; j < md->m; j++) {
         for (int a = 0; a < 5; a++) {
@@ -158,20 +179,31 @@ flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_factor *f,
     for (flexinv_int j = 0; j < md->m; j++) {
         double ynorm = sqrt(fmax(md->ynorm_sq[j], 0.0));
         double dy = md->angle_bound[j] * ynorm;
+        double c = fabs(cscale[j]);
+        /* Robust: the computed first-order change plus the K-norm of the
+         * remainder through the complement; plain: the whole error
+         * through the complement (the mass-normalised quantities scale by c). */
+        double zdy = md->zperp * dy, kdy = dy;
+        if (md->first_order) {
+            zdy = c * (md->mof_delta[j] + md->zperp * md->rest_knorm[j]);
+            kdy = c * md->rest_knorm[j];
+        }
         double scale = 0.0;
         if (t[j] >= 0) {
-            scale = sqrt(fmax(md->kperp_tt[j], 0.0)) * dy / fabs(md->X[t[j] + j * n]);
+            double dt = sqrt(fmax(md->kperp_tt[j], 0.0)) * kdy;
+            if (md->first_order) {
+                dt += c * md->tip_delta[j];
+            }
+            scale = dt / fabs(md->X[t[j] + j * n]);
         }
         double mff = Mff[j + j * md->m];
-        double c = fabs(cscale[j]);
         if (Mof) {
             double colnorm = 0.0;
             for (flexinv_int i = 0; i < r; i++) {
                 colnorm += Mof[i + j * r] * Mof[i + j * r];
             }
             colnorm = sqrt(colnorm);
-            Mof_b[j] = md->zperp * dy + colnorm * scale + c * md->mof_round[j] +
-                       4.0 * DBL_EPSILON * colnorm;
+            Mof_b[j] = zdy + colnorm * scale + c * md->mof_round[j] + 4.0 * DBL_EPSILON * colnorm;
         }
         Mff_b[j] = 2.0 * mff * scale + dy * dy / md->lambda_floor + 4.0 * DBL_EPSILON * mff;
     }

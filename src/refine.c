@@ -195,11 +195,9 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
      * pencil, so their errors may lie along the other modes too: the
      * whole K^-1 applies (no projection). */
     const flexinv_int n = w->n, k = plain ? 0 : w->k, r = ctx->r;
-    flexinv_int cols = r > m ? r : m;
-    double *V = flexinv_i_alloc_mat(&ctx->mem, n, cols ? cols : 1);
-    double *c = flexinv_i_alloc_mat(&ctx->mem, w->k, cols ? cols : 1);
+    double *V = flexinv_i_alloc_mat(&ctx->mem, n, 2);
     flexinv_status st = FLEXINV_OK;
-    if (!V || !c) {
+    if (!V) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the error bounds");
         goto out;
     }
@@ -216,56 +214,62 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
         }
         out->mof_round[j] = 4.0 * DBL_EPSILON * sqrt(s);
     }
+    /* The projection cancels most of (M R)_I (the low modes carry most of
+     * the mass) and K^-1 magnifies what is left, so it runs in
+     * double-double: a rounded projection would leave eps ||M R|| behind,
+     * magnified by 1 / sqrt(lambda_min(K)). */
     out->zperp = 0.0;
     if (r > 0) {
-        memcpy(V, ctx->MR_i, sizeof(double) * (size_t)n * (size_t)r);
-        if (k > 0) {
-            cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)k, (int)r, (int)n, 1.0,
-                        w->X, (int)n, V, (int)n, 0.0, c, (int)k);
-            cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)r, (int)k, -1.0,
-                        w->MXh, (int)n, c, (int)k, 1.0, V, (int)n);
-        }
-        if ((st = f->ops->half(f, V, r)) != FLEXINV_OK) {
-            goto out;
-        }
         double s = 0.0;
-        for (size_t i = 0; i < (size_t)n * (size_t)r; i++) {
-            s += V[i] * V[i];
+        for (flexinv_int a = 0; a < r; a++) {
+            double *vh = V, *vl = V + n;
+            memcpy(vh, ctx->MR_i + a * n, sizeof(double) * (size_t)n);
+            memcpy(vl, ctx->MR_i_lo + a * n, sizeof(double) * (size_t)n);
+            for (flexinv_int l = 0; l < k; l++) {
+                double chi, clo;
+                flexinv_i_dot_dd2(n, w->X + l * n, ctx->MR_i + a * n, ctx->MR_i_lo + a * n, &chi,
+                                  &clo);
+                flexinv_i_axpy_dd(n, chi, clo, w->MXh + l * n, w->MXl + l * n, vh, vl);
+            }
+            for (flexinv_int i = 0; i < n; i++) {
+                vh[i] += vl[i];
+            }
+            if ((st = f->ops->half(f, vh, 1)) != FLEXINV_OK) {
+                goto out;
+            }
+            for (flexinv_int i = 0; i < n; i++) {
+                s += vh[i] * vh[i];
+            }
         }
         out->zperp = sqrt(s);
     }
-    /* (K_perp^-1)_tt at each mode's normalisation dof. */
-    memset(V, 0, sizeof(double) * (size_t)n * (size_t)m);
+    /* (K_perp^-1)_tt at each mode's normalisation dof, the same way. */
+    double *eh = V, *el = V + n;
     for (flexinv_int j = 0; j < m; j++) {
         flexinv_int t = flexinv_i_norm_dof(ctx, w->X + j * n);
         out->kperp_tt[j] = 0.0;
         if (t < 0) {
             continue;
         }
-        double *v = V + j * n;
-        v[t] = 1.0;
+        memset(eh, 0, sizeof(double) * 2 * (size_t)n);
+        eh[t] = 1.0;
         for (flexinv_int l = 0; l < k; l++) {
-            double xt = w->X[t + l * n];
-            for (flexinv_int i = 0; i < n; i++) {
-                v[i] -= w->MXh[i + l * n] * xt;
-            }
+            flexinv_i_axpy_dd(n, w->X[t + l * n], 0.0, w->MXh + l * n, w->MXl + l * n, eh, el);
         }
-    }
-    if (m > 0 && ctx->set.normalization != FLEXINV_NORM_MASS) {
-        if ((st = f->ops->half(f, V, m)) != FLEXINV_OK) {
+        for (flexinv_int i = 0; i < n; i++) {
+            eh[i] += el[i];
+        }
+        if ((st = f->ops->half(f, eh, 1)) != FLEXINV_OK) {
             goto out;
         }
-        for (flexinv_int j = 0; j < m; j++) {
-            double s = 0.0;
-            for (flexinv_int i = 0; i < n; i++) {
-                s += V[i + j * n] * V[i + j * n];
-            }
-            out->kperp_tt[j] = s;
+        double s = 0.0;
+        for (flexinv_int i = 0; i < n; i++) {
+            s += eh[i] * eh[i];
         }
+        out->kperp_tt[j] = s;
     }
 out:
     flexinv_i_free(&ctx->mem, V);
-    flexinv_i_free(&ctx->mem, c);
     return st;
 }
 
@@ -278,7 +282,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     const flexinv_i_csc *Kc = &ctx->Kii, *Mc = &ctx->Mii;
     flexinv_i_mem *mem = &ctx->mem;
     flexinv_status st = FLEXINV_OK;
-    double *Xbest = NULL;
+    double *Xbest = NULL, *D = NULL, *dk = NULL;
     refine_ws ws = {0};
     if (k > INT32_MAX / 64) {
         flexinv_i_free(mem, X0);
@@ -302,8 +306,9 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     ws.lwork = (lapack_int)(3 * k + 64 * k);
     ws.work = flexinv_i_alloc_mat(mem, ws.lwork, 1);
     Xbest = flexinv_i_alloc_mat(mem, n, k);
+    dk = flexinv_i_alloc_mat(mem, k, 1);
     if (!ws.T || !ws.KXh || !ws.KXl || !ws.MXh || !ws.MXl || !ws.Rs || !ws.Ar || !ws.Br ||
-        !ws.w || !ws.theta || !ws.rho || !ws.work || !Xbest) {
+        !ws.w || !ws.theta || !ws.rho || !ws.work || !Xbest || !dk) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the refinement (%lld x %lld)",
                             (long long)n, (long long)k);
         goto done;
@@ -403,6 +408,34 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
      * value less its bound (Ritz values bound from above). */
     out->lambda_floor = ws.theta[k - 1] * (1.0 - fmin(ws.rho[k - 1], 0.5));
 
+    /* The correction K^-1 r of the final vectors (Rs holds L^-1 P S r):
+     * after Rayleigh-Ritz, r is orthogonal to the computed span, so at
+     * first order the error of x_j is K^-1 r scaled by
+     * lambda_l / (lambda_l - theta_j) over the modes l beyond the span,
+     * between 1 and gamma_j = 1 / (1 - theta_j / lambda_floor). */
+    out->first_order = !plain && m > 0;
+    if (out->first_order) {
+        D = flexinv_i_alloc_mat(mem, n, m);
+        if (!D) {
+            st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the error bounds");
+            goto done;
+        }
+        memcpy(D, ws.Rs, sizeof(double) * (size_t)n * (size_t)m);
+        if ((st = f->ops->half_t(f, D, m)) != FLEXINV_OK) {
+            goto done;
+        }
+        /* Only the part beyond the computed span is first order: inside
+         * it K^-1 would weigh a component by 1/lambda_l where the error has
+         * 1/(lambda_l - theta_j), far smaller next to a near-rigid mode;
+         * that part is bounded at second order below. */
+        for (flexinv_int j = 0; j < m; j++) {
+            for (flexinv_int l = 0; l < k; l++) {
+                double cl = cblas_ddot((int)n, ws.MXh + l * n, 1, D + j * n, 1);
+                cblas_daxpy((int)n, -cl, ws.X + l * n, 1, D + j * n, 1);
+            }
+        }
+    }
+
     /* Bounds and reported values for the m wanted modes. */
     out->mu_max = 1.0 / ws.theta[0];
     flexinv_i_csc_absmatvec(Kc, ws.X, m, ws.T);
@@ -455,8 +488,9 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
         for (flexinv_int i = 0; i < n; i++) {
             axkx += fabs(ws.X[i + j * n]) * ws.T[i + j * n];
         }
-        double round = 2.0 * DBL_EPSILON * sqrt(axkx / out->ynorm_sq[j]);
-        out->angle_bound[j] = fmin(1.0, ab + round + DBL_EPSILON);
+        (void)axkx;
+        out->angle_bound[j] = fmin(1.0, ab + DBL_EPSILON);
+        dk[j] = ab;
         /* Relative residual of the reported value, Frobenius matrix norms. */
         double *r = ws.Rs;
         flexinv_i_residual_dd(n, ws.KXh + j * n, ws.KXl + j * n, lam, ws.MXh + j * n,
@@ -470,6 +504,56 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     }
     if (plain) {
         out->lambda_floor = ws.theta[0] * (1.0 - fmin(ws.rho[0], 0.5));
+    } else {
+        double dkmax = 0.0;
+        for (flexinv_int j = 0; j < m; j++) {
+            dkmax = fmax(dkmax, dk[j]);
+        }
+        for (flexinv_int j = 0; j < m; j++) {
+            double xk = sqrt(out->ynorm_sq[j]);
+            double gamma = ws.theta[j] < out->lambda_floor
+                               ? 1.0 / (1.0 - ws.theta[j] / out->lambda_floor)
+                               : INFINITY;
+            /* First order: the error is K^-1 r plus (gamma - 1) of it;
+             * second order: Davis-Kahan times the largest neighbour angle. */
+            /* ||K^-1 r||_K beyond the span (r's components along a near-rigid
+             * computed mode would otherwise dominate through 1/lambda_l). */
+            flexinv_i_csc_matvec(Kc, D + j * n, n, 1, ws.Rs, n);
+            double dperp = sqrt(fmax(cblas_ddot((int)n, D + j * n, 1, ws.Rs, 1), 0.0)) / xk;
+            double rho1 = fmin(ws.rho[j], dperp);
+            /* Inside the span: the stored vectors are rounded after the
+             * Ritz rotation, so r_j is not exactly orthogonal to the other
+             * Ritz vectors; the error along x_l (outside j's cluster) is
+             * x_l^T r_j / (theta_l - theta_j), added to the correction. */
+            flexinv_i_residual_dd(n, ws.KXh + j * n, ws.KXl + j * n, ws.theta[j], ws.MXh + j * n,
+                                  ws.MXl + j * n, ws.Rs);
+            double inspan = 0.0;
+            for (flexinv_int l = 0; l < k; l++) {
+                if (fabs(ws.theta[l] - ws.theta[j]) <= CLUSTER_RTOL * ws.theta[j]) {
+                    continue;
+                }
+                double cl = cblas_ddot((int)n, ws.X + l * n, 1, ws.Rs, 1) /
+                            (ws.theta[l] - ws.theta[j]);
+                inspan += cl * cl * ws.theta[l];
+                cblas_daxpy((int)n, cl, ws.X + l * n, 1, D + j * n, 1);
+            }
+            double rest = (gamma - 1.0) * rho1 * xk + dk[j] * dkmax * xk;
+            double a1 = gamma * rho1 + sqrt(inspan) / xk + dk[j] * dkmax;
+            double round = out->angle_bound[j] - dk[j];
+            out->angle_bound[j] = fmin(out->angle_bound[j], a1 + round);
+            out->rest_knorm[j] = fmin(rest, out->angle_bound[j] * xk);
+            double s = 0.0;
+            for (flexinv_int a = 0; a < ctx->r; a++) {
+                double t = 0.0;
+                for (flexinv_int i = 0; i < n; i++) {
+                    t += ctx->MR_i[i + a * n] * D[i + j * n];
+                }
+                s += t * t;
+            }
+            out->mof_delta[j] = sqrt(s);
+            flexinv_int t = flexinv_i_norm_dof(ctx, ws.X + j * n);
+            out->tip_delta[j] = t >= 0 ? fabs(D[t + j * n]) : 0.0;
+        }
     }
     if ((st = perp_terms(ctx, f, &ws, m, plain, out, info)) != FLEXINV_OK) {
         goto done;
@@ -483,6 +567,8 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
 
 done:
     flexinv_i_free(mem, Xbest);
+    flexinv_i_free(mem, D);
+    flexinv_i_free(mem, dk);
     flexinv_i_free(mem, ws.X);
     flexinv_i_free(mem, ws.T);
     flexinv_i_free(mem, ws.KXh);

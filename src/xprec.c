@@ -77,3 +77,30 @@ void flexinv_i_residual_dd(flexinv_int n, const double *ahi, const double *alo, 
         r[i] = s + (f + (alo[i] - e - t * blo[i]));
     }
 }
+
+void flexinv_i_axpy_dd(flexinv_int n, double thi, double tlo, const double *bhi, const double *blo,
+                       double *yhi, double *ylo)
+{
+    /* y <- y - t b, all in double-double; terms below eps^2 dropped. */
+    for (flexinv_int i = 0; i < n; i++) {
+        double p, e, s, f;
+        two_prod(thi, bhi[i], &p, &e);
+        e += thi * blo[i] + tlo * bhi[i];
+        two_sum(yhi[i], -p, &s, &f);
+        f += ylo[i] - e;
+        two_sum(s, f, &yhi[i], &ylo[i]);
+    }
+}
+
+void flexinv_i_dot_dd2(flexinv_int n, const double *x, const double *yhi, const double *ylo,
+                       double *hi, double *lo)
+{
+    double s = 0.0, t = 0.0;
+    for (flexinv_int i = 0; i < n; i++) {
+        double h, r, q;
+        two_prod(x[i], yhi[i], &h, &r);
+        two_sum(s, h, &s, &q);
+        t += q + r + x[i] * ylo[i];
+    }
+    two_sum(s, t, hi, lo);
+}
