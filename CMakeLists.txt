@@ -149,6 +149,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexinv.pc DESTINATION ${CMAKE_INSTALL
 
 if(FLEXINV_BUILD_EXAMPLES)
   add_subdirectory(examples)
+  add_subdirectory(bench)
 endif()
 if(FLEXINV_BUILD_TESTS)
   enable_testing()

@@ -49,7 +49,9 @@ static void warn_string(unsigned w, char *buf, size_t len)
     } names[] = {{FLEXINV_W_RIGID_CHECK, "RIGID"},
                  {FLEXINV_W_ILL_CONDITIONED, "ILL_COND"},
                  {FLEXINV_W_NOT_REFINED, "NOT_REFINED"},
-                 {FLEXINV_W_BASIS_NOT_ORTHOGONAL, "BASIS"}};
+                 {FLEXINV_W_BASIS_NOT_ORTHOGONAL, "BASIS"},
+                 {FLEXINV_W_PSD_UNCHECKED, "PSD_UNCHECKED"},
+                 {FLEXINV_W_NEAR_RIGID, "NEAR_RIGID"}};
     buf[0] = '\0';
     for (size_t k = 0; k < sizeof names / sizeof names[0]; k++) {
         if (w & names[k].bit) {

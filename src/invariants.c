@@ -140,11 +140,19 @@ void flexinv_i_scale_modes(const flexinv_ctx *ctx, flexinv_i_modes *md, const do
 void flexinv_i_project(flexinv_int n, flexinv_int m, const double *X, const double *Yhi,
                        const double *Ylo, double *P)
 {
+    /* As in refine.c: BLAS 3 on the double-double products, the diagonal
+     * in double-double, then the symmetric part. */
+    if (m == 0) {
+        return;
+    }
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)m, (int)m, (int)n, 1.0, X, (int)n,
+                Yhi, (int)n, 0.0, P, (int)m);
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)m, (int)m, (int)n, 1.0, X, (int)n,
+                Ylo, (int)n, 1.0, P, (int)m);
     for (flexinv_int j = 0; j < m; j++) {
-        for (flexinv_int i = 0; i <= j; i++) {
-            double a = flexinv_i_dot_dd(n, X + i * n, Yhi + j * n, Ylo + j * n);
-            double b = flexinv_i_dot_dd(n, X + j * n, Yhi + i * n, Ylo + i * n);
-            P[i + j * m] = P[j + i * m] = 0.5 * (a + b);
+        P[j + j * m] = flexinv_i_dot_dd(n, X + j * n, Yhi + j * n, Ylo + j * n);
+        for (flexinv_int i = 0; i < j; i++) {
+            P[i + j * m] = P[j + i * m] = 0.5 * (P[i + j * m] + P[j + i * m]);
         }
     }
 }

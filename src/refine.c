@@ -126,10 +126,22 @@ static flexinv_status ritz(const flexinv_i_csc *Kc, const flexinv_i_csc *Mc, ref
     const flexinv_int n = w->n, k = w->k;
     flexinv_i_matvec_dd(Kc, w->X, k, w->KXh, w->KXl);
     flexinv_i_matvec_dd(Mc, w->X, k, w->MXh, w->MXl);
-    for (flexinv_int j = 0; j < k; j++) {
-        for (flexinv_int i = j; i < k; i++) {
-            w->Ar[i + j * k] = flexinv_i_dot_dd(n, w->X + i * n, w->KXh + j * n, w->KXl + j * n);
-            w->Br[i + j * k] = flexinv_i_dot_dd(n, w->X + i * n, w->MXh + j * n, w->MXl + j * n);
+    /* Projections by BLAS 3 on the double-double products: K X and M X
+     * carry the cancellation, their dot products with X do not (K x is
+     * smooth where x is), so eps |x_i|^T |K x_j| is the error of an entry.
+     * The diagonal, the Rayleigh quotients, is taken in double-double. */
+    for (int pass = 0; pass < 2; pass++) {
+        const double *Yh = pass ? w->MXh : w->KXh, *Yl = pass ? w->MXl : w->KXl;
+        double *P = pass ? w->Br : w->Ar;
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)k, (int)k, (int)n, 1.0, w->X,
+                    (int)n, Yh, (int)n, 0.0, P, (int)k);
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, (int)k, (int)k, (int)n, 1.0, w->X,
+                    (int)n, Yl, (int)n, 1.0, P, (int)k);
+        for (flexinv_int j = 0; j < k; j++) {
+            P[j + j * k] = flexinv_i_dot_dd(n, w->X + j * n, Yh + j * n, Yl + j * n);
+            for (flexinv_int i = j + 1; i < k; i++) {
+                P[i + j * k] = 0.5 * (P[i + j * k] + P[j + i * k]);
+            }
         }
     }
     /* B = L L^T, A' = L^-1 A L^-T, then cyclic Jacobi on A': Jacobi keeps

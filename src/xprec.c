@@ -26,6 +26,14 @@ static inline void two_sum(double a, double b, double *s, double *e)
     *s = x;
 }
 
+/* On x86-64 the hot kernels are also built for FMA hardware and chosen at
+ * load time; elsewhere fma() is the C library's (exact either way). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define HOT __attribute__((target_clones("fma", "default")))
+#else
+#define HOT
+#endif
+
 static inline void two_prod(double a, double b, double *p, double *e)
 {
     double x = a * b;
@@ -33,7 +41,7 @@ static inline void two_prod(double a, double b, double *p, double *e)
     *p = x;
 }
 
-void flexinv_i_matvec_dd(const flexinv_i_csc *A, const double *X, flexinv_int k, double *Yhi,
+HOT void flexinv_i_matvec_dd(const flexinv_i_csc *A, const double *X, flexinv_int k, double *Yhi,
                          double *Ylo)
 {
     const flexinv_int n = A->n;
@@ -55,7 +63,7 @@ void flexinv_i_matvec_dd(const flexinv_i_csc *A, const double *X, flexinv_int k,
     }
 }
 
-double flexinv_i_dot_dd(flexinv_int n, const double *x, const double *yhi, const double *ylo)
+HOT double flexinv_i_dot_dd(flexinv_int n, const double *x, const double *yhi, const double *ylo)
 {
     double s = 0.0, t = 0.0;
     for (flexinv_int i = 0; i < n; i++) {
@@ -67,7 +75,7 @@ double flexinv_i_dot_dd(flexinv_int n, const double *x, const double *yhi, const
     return s + t;
 }
 
-void flexinv_i_residual_dd(flexinv_int n, const double *ahi, const double *alo, double t,
+HOT void flexinv_i_residual_dd(flexinv_int n, const double *ahi, const double *alo, double t,
                            const double *bhi, const double *blo, double *r)
 {
     for (flexinv_int i = 0; i < n; i++) {
@@ -78,7 +86,7 @@ void flexinv_i_residual_dd(flexinv_int n, const double *ahi, const double *alo, 
     }
 }
 
-void flexinv_i_axpy_dd(flexinv_int n, double thi, double tlo, const double *bhi, const double *blo,
+HOT void flexinv_i_axpy_dd(flexinv_int n, double thi, double tlo, const double *bhi, const double *blo,
                        double *yhi, double *ylo)
 {
     /* y <- y - t b, all in double-double; terms below eps^2 dropped. */
@@ -92,7 +100,7 @@ void flexinv_i_axpy_dd(flexinv_int n, double thi, double tlo, const double *bhi,
     }
 }
 
-void flexinv_i_dot_dd2(flexinv_int n, const double *x, const double *yhi, const double *ylo,
+HOT void flexinv_i_dot_dd2(flexinv_int n, const double *x, const double *yhi, const double *ylo,
                        double *hi, double *lo)
 {
     double s = 0.0, t = 0.0;
