@@ -23,6 +23,14 @@ add_test(NAME install_consumer
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 
+# The whole suite again without the sparse backend (dense and banded only).
+if(FLEXINV_TEST_SANITIZERS)
+  add_test(NAME nosparse
+    COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/nosparse
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/nosparse.cmake)
+endif()
+
 # The whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer.
 if(FLEXINV_TEST_SANITIZERS)
   add_test(NAME sanitizers

@@ -11,7 +11,8 @@ case "$what" in
   *) echo "usage: $0 rod|test" >&2; exit 2 ;;
 esac
 
-packages=(gcc make cmake pkg-config libblas-dev liblapack-dev liblapacke-dev libopenblas-dev)
+packages=(gcc make cmake pkg-config libblas-dev liblapack-dev liblapacke-dev libopenblas-dev
+          libsuitesparse-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
