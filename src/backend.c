@@ -93,7 +93,13 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
 
     /* Guard vectors for the robust method; the plain driver gets one
      * neighbour (dense) or none beyond Lanczos' own (banded, sparse). */
+    /* Dense: dsyevr's cost hardly depends on k, so p = m; the Lanczos
+     * backends pay per vector, and the Lanczos start is already accurate to
+     * 1e-8, so fewer guards suffice there. */
     flexinv_int p = plain ? 1 : (m < 5 ? 5 : m);
+    if (!plain && b != FLEXINV_BACKEND_DENSE) {
+        p = m / 2 < 5 ? 5 : (m / 2 > 16 ? 16 : m / 2);
+    }
     flexinv_int k = m + p < n ? m + p : n;
     double *X0 = NULL;
     double mu_rest = -1.0;

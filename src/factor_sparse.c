@@ -211,7 +211,20 @@ flexinv_status flexinv_i_factor_sparse(flexinv_ctx *ctx, const flexinv_i_csc *Kc
 flexinv_status flexinv_i_sparse_psd(flexinv_ctx *ctx, const flexinv_i_csc *Mf, double delta,
                                     flexinv_info *info)
 {
-    (void)ctx;
+    /* A narrow band is cheaper through LAPACK than through CHOLMOD. */
+    if (flexinv_i_csc_bandwidth(Mf) <= 64) {
+        flexinv_int col = flexinv_i_band_chol_test(ctx, Mf, delta);
+        if (col < 0) {
+            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the PSD test of M");
+        }
+        if (col > 0) {
+            return flexinv_i_fail(info, FLEXINV_E_NOT_PSD,
+                                  "M not positive semidefinite: Cholesky of M + %.2g I fails at "
+                                  "dof %lld",
+                                  delta, (long long)col - 1);
+        }
+        return FLEXINV_OK;
+    }
     cholmod_common c;
     cholmod_l_start(&c);
     c.print = 0;

@@ -72,10 +72,10 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
     if (n > INT32_MAX) {
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "n_interior too large for BLAS");
     }
-    flexinv_int ncv = 2 * k + 20;
-    if (ncv < 3 * k) {
-        ncv = 3 * k;
-    }
+    /* Basis cap: shift-invert separates the wanted end well, and the
+     * refinement finishes the job; full reorthogonalisation costs
+     * 2 n ncv^2 flops, so the cap stays moderate. */
+    flexinv_int ncv = 2 * k + 10;
     if (ncv > n) {
         ncv = n;
     }
