@@ -27,7 +27,7 @@ typedef struct rod_run {
     int m;
 } rod_run;
 
-static int solve_rod(int n, int m, int lumped, rod_run *out)
+static int solve_rod(int n, int m, int lumped, int backend, rod_run *out)
 {
     const int N = n + 1;
     double *K = malloc(sizeof(double) * (size_t)N * N);
@@ -46,6 +46,7 @@ static int solve_rod(int n, int m, int lumped, rod_run *out)
     s.normalization = FLEXINV_NORM_DOF; /* +1 at the tip, as in the paper */
     s.norm_node = n;
     s.norm_component = FLEXINV_UX;
+    s.backend = backend;
 
     flexinv_model mdl = {0};
     mdl.n_nodes = N;
@@ -103,7 +104,7 @@ static int table1(void)
     printf("%-8s %-7s %-44s %s\n", "n", "source", "M_of (first five)", "diag M_ff (first five)");
     for (int k = 0; k < 2; k++) {
         rod_run r;
-        if (solve_rod(ns[k], 5, 0, &r)) {
+        if (solve_rod(ns[k], 5, 0, FLEXINV_BACKEND_AUTO, &r)) {
             return 1;
         }
         printf("%-8d %-7s", ns[k], "paper");
@@ -150,7 +151,7 @@ static int convergence(int m, int lumped)
 {
     static const int ns[] = {10, 20, 50, 100, 200, 500, 1000, 2000, 3000, 4000, 5000, 8000};
     const int count = (int)(sizeof ns / sizeof ns[0]);
-    printf("Error against run time, axial rod, %s mass, m = %d, dense backend\n",
+    printf("Error against run time, axial rod, %s mass, m = %d, dense backend (forced)\n",
            lumped ? "lumped" : "consistent", m);
     printf("errors: max over modes of |M_of - exact|, |M_ff_ii - 1/2|, |omega/exact - 1|;\n"
            "time: median wall time of create + compute (flexinv_info.t_total)\n\n");
@@ -169,7 +170,7 @@ static int convergence(int m, int lumped)
             if (reps > 0) {
                 free_run(&r);
             }
-            if (solve_rod(n, m, lumped, &r)) {
+            if (solve_rod(n, m, lumped, FLEXINV_BACKEND_DENSE, &r)) {
                 return 1;
             }
             times[reps++] = r.seconds;
@@ -238,7 +239,7 @@ int main(int argc, char **argv)
         return 2;
     }
     rod_run r;
-    if (solve_rod(n, m, lumped, &r)) {
+    if (solve_rod(n, m, lumped, FLEXINV_BACKEND_AUTO, &r)) {
         return 1;
     }
     printf("rod: n = %d elements, %s mass, m = %d, I_o = %.15g, time %.3g s\n", n,

@@ -109,7 +109,10 @@ typedef enum flexinv_status {
     FLEXINV_E_BACKEND_FAILED = 16,     /**< a backend reported an unexpected error (see info.backend_code) */
     FLEXINV_E_CANCELLED = 17,          /**< settings.cancel_fn asked to stop */
     FLEXINV_E_NOT_POSDEF = 18,         /**< M_II not positive definite where the chosen method needs it */
-    FLEXINV_STATUS_COUNT_ = 19         /**< one past the last status; not a status */
+    FLEXINV_E_NOT_KRONECKER = 19,      /**< I5, I8, I9 asked for, but M lacks the structure that
+                                            settings.mass_structure requires (M_s kron I3 on the
+                                            translations, uncoupled from the rotations) */
+    FLEXINV_STATUS_COUNT_ = 20         /**< one past the last status; not a status */
 } flexinv_status;
 
 /** Warning bits in flexinv_info.warnings. Warnings never change the status. */
@@ -141,8 +144,105 @@ enum {
     FLEXINV_OUT_PHI = 1u << 5,   /**< the basis Phi (n_interior x m) */
     FLEXINV_OUT_R = 1u << 6,     /**< the rigid-body map R (n_dofs x r) */
     FLEXINV_OUT_DEFAULT = (1u << 0) | (1u << 1) | (1u << 2) | (1u << 3) | (1u << 4),
-    FLEXINV_OUT_ALL = (1u << 7) - 1u
+    FLEXINV_OUT_ALL = (1u << 10) - 1u,
+    FLEXINV_OUT_I5 = 1u << 7,    /**< invariant 5, m x m vectors (FLEXINV_LEVEL_FIRST and up) */
+    FLEXINV_OUT_I8 = 1u << 8,    /**< invariant 8, m 3x3 blocks (FLEXINV_LEVEL_FIRST and up) */
+    FLEXINV_OUT_I9 = 1u << 9,    /**< invariant 9, m x m 3x3 blocks (FLEXINV_LEVEL_SECOND) */
+    /** The higher-order invariants; part of the default mask, computed only at a
+     *  level that needs them. */
+    FLEXINV_OUT_HIGHER = (1u << 7) | (1u << 8) | (1u << 9)
 };
+
+/**
+ * Linearization level of the flexible body's mass matrix, in the numbering of
+ * ADAMS and MBDyn (invariants I1..I9; I1, I2, I7 are the blocks of I_o, I3, I4
+ * the rows of M_of, I6 = M_ff). The level caps what a compute produces:
+ * the outputs computed are settings.outputs restricted to the level's set, and
+ * a scene pays only for what its level needs. Costs (n interior dofs, n_t
+ * interior nodes with translations, m modes, nnz entries of M_II):
+ *
+ * - RIGID: I_o (and R) only. No eigensolve; compute only copies what create
+ *   formed (R, M R, I_o: O(nnz(M) r) at create).
+ * - ZERO: + M_of, M_ff, K_ff, omega, Phi (the Note's three): the eigensolve
+ *   plus O(n m (r + m)) double-double products. The behaviour of versions
+ *   without levels.
+ * - FIRST: + I5 and I8, from the products M_II Phi the zero order already
+ *   forms: about 3 n_t m^2 + 18 n_t m double-double multiply-adds, memory
+ *   3 m^2 + 9 m doubles. J(q) and the rotation coupling to first order in q.
+ * - SECOND: + I9: another 1.5 n_t m^2 with M = M_s kron I3 (the same
+ *   products); with a general M (FLEXINV_MASS_GENERAL, six-dof beams and
+ *   shells) 3 m more products with M_II (3 m nnz) plus 9 n_t m^2. Memory
+ *   9 m^2 doubles. J(q) to second order (spin softening).
+ */
+typedef enum flexinv_level {
+    FLEXINV_LEVEL_RIGID = -1, /**< rigid body: I1, I2, I7 (I_o) */
+    FLEXINV_LEVEL_ZERO = 0,   /**< zero order: + I3, I4, I6 (M_of, M_ff); the default */
+    FLEXINV_LEVEL_FIRST = 1,  /**< first order: + I5, I8 */
+    FLEXINV_LEVEL_SECOND = 2  /**< second order: + I9 */
+} flexinv_level;
+
+/**
+ * How I5, I8 and I9 are evaluated from M (settings.mass_structure). All three
+ * definitions below agree where more than one applies.
+ *
+ * Every structure computes, for the normalised basis Phi (translational rows
+ * Phi_p at node p, absent components zero) and the offsets s_p of the nodes
+ * from the origin, the Taylor coefficients in q of the kinetic energy
+ * (1/2) v^T M v of the nodal velocities v = R(s + Phi q) omega + Phi_full qdot
+ * of the deformed body moving with the frame: R(x) is the rigid map at the
+ * deformed node positions (its rotation rows stay I3). Hence
+ * J(q) = R_rot(q)^T M R_rot(q) = I7 - sum_j (I8_j + I8_j^T) q_j
+ *        - sum_jk I9_jk q_j q_k exactly, and the rotation rows of
+ * R(q)^T M Phi_full are I4 + sum_j I5_j q_j exactly.
+ *
+ * - Solids with consistent mass M = M_s kron I3 and isoparametric elements:
+ *   these equal the continuum integrals over the FE displacement field
+ *   exactly (rho int a b^T dV = sum_ab M_s[a,b] a_a b_b^T for position and mode
+ *   fields alike), as far as M_s itself is integrated exactly.
+ * - Lumped masses (nodal masses m_p and nodal rotary inertias J_p): the node
+ *   sums of the ADAMS table; J_p enters I4, I6, I7 (the core products), not I5,
+ *   I8, I9 (the frame rotation of J_p, MBDyn's I10/I11 terms, is not part of
+ *   the nine invariants).
+ * - Six-dof nodes with consistent beam or shell mass (translations coupled to
+ *   rotations, or translational blocks that are not a multiple of I3): I1..I4,
+ *   I6, I7 are exact for the discrete model (the congruence R^T M R etc.);
+ *   I5, I8, I9 are exact for the discrete kinetic energy above, which is an
+ *   approximation of the element integrals of the element's own displacement
+ *   interpolation: the frame's rotation of the nodal rotation dofs
+ *   (omega x Psi q) is dropped and the element interpolates the nodal
+ *   velocities of the rigidly moving deformed body with its own shape
+ *   functions, so mixed components (axial x lateral) and slope terms
+ *   differ from the continuum by O(h^2) in the element length h.
+ */
+typedef enum flexinv_mass_structure {
+    /** Detect at create: M = M_s kron I3 on the translations, uncoupled from
+     *  the rotations (solids, lumped masses) -> KRONECKER (exact); else, with
+     *  rotation dofs in the layout -> GENERAL (the documented beam/shell
+     *  approximation); else (translations only, M not of that form)
+     *  FLEXINV_E_NOT_KRONECKER. The default. */
+    FLEXINV_MASS_AUTO = 0,
+    /** The caller declares M = M_s kron I3 on the translations (uncoupled
+     *  from the rotations); checked at create within sym_tol max|M|, and a
+     *  compute at level FIRST or SECOND fails with FLEXINV_E_NOT_KRONECKER
+     *  when it does not hold. */
+    FLEXINV_MASS_KRONECKER = 1,
+    /** Any M: the discrete definition above with the full M (3 m more sparse
+     *  products at level SECOND). */
+    FLEXINV_MASS_GENERAL = 2
+} flexinv_mass_structure;
+
+/** Sign conventions for exchanging invariants (REFERENCE section 3.2). */
+typedef enum flexinv_convention {
+    /** This library's (ADAMS, "Theory of Flexible Bodies"):
+     *  I4 = sum m s~ Phi (+ J Psi), I5_jk = sum m phi_j x phi_k,
+     *  I8_j = sum m s~ phi~_j, I9_jk = sum m phi~_j phi~_k. */
+    FLEXINV_CONVENTION_ADAMS = 0,
+    /** MBDyn (modal.cc, FEM file records 14-18): I8 negated, the rest as ADAMS. */
+    FLEXINV_CONVENTION_MBDYN = 1,
+    /** Exudyn (FFRF reduced-order): I4, I5, I8, I9 negated
+     *  (mXRefTildePsi, mPsiTildePsi, mXRefTildePsiTilde, mPsiTildePsiTilde). */
+    FLEXINV_CONVENTION_EXUDYN = 2
+} flexinv_convention;
 
 /** Mode normalisation (eigen path only; a caller basis is used as given). */
 typedef enum flexinv_normalization {
@@ -240,9 +340,11 @@ typedef struct flexinv_model {
 
 /** Settings. Call flexinv_settings_default() first, then change fields. */
 typedef struct flexinv_settings {
-    unsigned outputs;      /**< FLEXINV_OUT_* mask; default FLEXINV_OUT_DEFAULT. Only
-                                outputs asked for are computed; without M_OF, M_FF, K_FF,
-                                OMEGA or PHI no eigensolve runs */
+    unsigned outputs;      /**< FLEXINV_OUT_* mask; default FLEXINV_OUT_DEFAULT |
+                                FLEXINV_OUT_HIGHER (the higher bits take effect only at
+                                level FIRST or SECOND). Only outputs asked for and within
+                                the level are computed; without M_OF, M_FF, K_FF, OMEGA,
+                                PHI or a higher-order output no eigensolve runs */
     flexinv_int n_modes;   /**< m, number of fixed-interface modes, 0..n_interior;
                                 default 10; ignored with a caller basis */
     int normalization;     /**< a flexinv_normalization; default FLEXINV_NORM_MASS */
@@ -266,6 +368,14 @@ typedef struct flexinv_settings {
     int log_level;         /**< highest level passed to log_fn; default FLEXINV_LOG_WARN */
     flexinv_cancel_fn cancel_fn; /**< default NULL */
     void *user;            /**< passed to log_fn and cancel_fn */
+    /* Appended in 0.1 (higher-order invariants). */
+    int level;             /**< a flexinv_level; default FLEXINV_LEVEL_ZERO. Caps outputs:
+                                RIGID keeps only I_O and R (no eigensolve), ZERO the
+                                original outputs, FIRST adds I5, I8, SECOND adds I9.
+                                With the default outputs (which include
+                                FLEXINV_OUT_HIGHER) the level alone decides */
+    int mass_structure;    /**< a flexinv_mass_structure for I5, I8, I9; default
+                                FLEXINV_MASS_AUTO */
 } flexinv_settings;
 
 /** Information about a create or compute call. Caller-allocated; every
@@ -289,8 +399,11 @@ typedef struct flexinv_info {
                                     ((||K|| + |lambda| ||M||) ||v||), Frobenius matrix norms */
     double max_orth_error;     /**< max |v_i^T M v_j| / sqrt(v_i^T M v_i v_j^T M v_j), i != j */
     double max_rel_lambda_bound; /**< max over modes of the relative eigenvalue error bound */
-    double cond_K_II;          /**< 1-norm condition estimate of K_II (scaled), 0 if not computed */
-    double cond_M_II;          /**< 1-norm condition estimate of M_II (Inf if singular), 0 if not computed */
+    double cond_K_II;          /**< 1-norm condition estimate of the diagonally scaled K_II (what
+                                    the factorization sees), 0 if not computed */
+    double cond_M_II;          /**< 1-norm condition estimate of M_II (dense backend) or of its
+                                    diagonally scaled form (banded, sparse); Inf if singular,
+                                    0 if not computed */
     double t_setup;            /**< s, validation, copies and R (create) */
     double t_factor;           /**< s, factorization of K_II (part of t_eigen) */
     double t_eigen;            /**< s, factorization, eigensolve and refinement */
@@ -327,6 +440,27 @@ typedef struct flexinv_result {
                                        (or its cluster's invariant subspace), K-inner product */
     const double *M_of_bound;     /**< m, bound on ||M_of(:,i) - exact||_2 (first order) */
     const double *M_ff_bound;     /**< m, bound on |M_ff(i,i) - exact| (first order) */
+    /* Higher-order invariants (settings.level FIRST or SECOND), ADAMS signs
+     * (FLEXINV_CONVENTION_ADAMS; flexinv_convert_sign gives MBDyn's and
+     * Exudyn's). phi_pj is the translation of node p in column j of Phi
+     * (normalised as Phi; absent components zero), s_p its undeformed offset
+     * from the origin, a~ the skew matrix with a~ b = a x b, j, k = 0..m-1.
+     * Lumped forms shown; see flexinv_mass_structure for consistent M. */
+    /** I5, 3 m^2: I5[c + 3 (k + m j)] = component c (x, y, z) of
+     *  I5_jk = sum_p m_p phi_pj x phi_pk, i.e. [j][k][3] row-major, or for each
+     *  j the 3 x m column-major matrix I5_j whose column k is I5_jk.
+     *  I5_kj = -I5_jk and I5_jj = 0 exactly. */
+    const double *I5;
+    /** I8, 9 m: I8[a + 3 b + 9 j] = (I8_j)_ab, I8_j = sum_p m_p s_p~ phi_pj~ (3 x 3
+     *  column-major per mode; [j][b][a] row-major). */
+    const double *I8;
+    /** I9, 9 m^2: I9[a + 3 b + 9 (k + m j)] = (I9_jk)_ab,
+     *  I9_jk = sum_p m_p phi_pj~ phi_pk~ (3 x 3 column-major per pair);
+     *  I9_kj = I9_jk^T exactly. */
+    const double *I9;
+    /** The flexinv_mass_structure used for I5, I8, I9 (KRONECKER or
+     *  GENERAL), -1 when none of them was computed. */
+    int mass_structure;
 } flexinv_result;
 
 /** Opaque context. */
@@ -351,6 +485,32 @@ FLEXINV_API const char *flexinv_strerror(int status);
 
 /** Name of a component: "ux".."rz"; with rigid != 0 "tx".."rz". NULL if out of range. */
 FLEXINV_API const char *flexinv_component_name(int component, int rigid);
+/**@}*/
+
+/** @name Sign conventions */
+/**@{*/
+/**
+ * Factor (+1 or -1) that turns invariant number `invariant` (1..9, ADAMS and
+ * MBDyn numbering) from this library's convention into `convention`
+ * (a flexinv_convention); 0 when either argument is out of range.
+ * MBDyn: -1 for I8; Exudyn: -1 for I4, I5, I8, I9; +1 otherwise.
+ */
+FLEXINV_API double flexinv_convention_sign(int invariant, int convention);
+
+/**
+ * Convert count values of invariant `invariant` (1..9) from convention `from`
+ * to convention `to` (flexinv_convention values): out[i] = f in[i] with f = +1
+ * or -1 (the layout is unchanged). in and out may be the same array. For the
+ * MBDyn FEM file: records 16 (I8), 17 (I5), 18 (I9) take the values of
+ * flexinv_result.I8, I5, I9 converted to FLEXINV_CONVENTION_MBDYN.
+ *
+ * @return FLEXINV_OK; FLEXINV_E_NULL (in or out NULL with count > 0);
+ *         FLEXINV_E_DIM (count < 0); FLEXINV_E_SETTINGS (unknown invariant
+ *         or convention).
+ */
+FLEXINV_API flexinv_status flexinv_convert_sign(int invariant, int from, int to,
+                                                flexinv_int count, const double *in,
+                                                double *out);
 /**@}*/
 
 /** @name Settings */

@@ -15,7 +15,9 @@
  */
 #include "internal.h"
 
+#include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #define DENSE_AUTO_MAX 400
 #define BANDED_MAX_KD 48
@@ -125,6 +127,22 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
     if (st != FLEXINV_OK) {
         flexinv_i_factor_free(f);
         return st;
+    }
+    /* Condition of M_II on the Lanczos paths: the same factorization of its
+     * diagonally scaled form (Inf when a massless dof leaves it singular). */
+    if (b != FLEXINV_BACKEND_DENSE) {
+        flexinv_i_factor *fm = NULL;
+        flexinv_info scratch;
+        memset(&scratch, 0, sizeof scratch);
+        flexinv_status sm = b == FLEXINV_BACKEND_BANDED
+                                ? flexinv_i_factor_band(ctx, &ctx->Mii, kdm, &fm, &scratch)
+                                : flexinv_i_factor_sparse(ctx, &ctx->Mii, &fm, &scratch);
+        if (sm == FLEXINV_E_NOMEM) {
+            flexinv_i_factor_free(f);
+            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the condition of M_II");
+        }
+        md->cond_M = sm == FLEXINV_OK ? fm->cond : INFINITY;
+        flexinv_i_factor_free(fm);
     }
     if (md->cond_K > 1e12) {
         md->warnings |= FLEXINV_W_ILL_CONDITIONED;

@@ -13,7 +13,7 @@ void flexinv_settings_default(flexinv_settings *s)
         return;
     }
     flexinv_settings d = {0};
-    d.outputs = FLEXINV_OUT_DEFAULT;
+    d.outputs = FLEXINV_OUT_DEFAULT | FLEXINV_OUT_HIGHER; /* the level decides (flexinv.h) */
     d.n_modes = FLEXINV_DEFAULT_N_MODES;
     d.normalization = FLEXINV_NORM_MASS;
     d.norm_node = -1;
@@ -26,6 +26,8 @@ void flexinv_settings_default(flexinv_settings *s)
     d.max_refine = FLEXINV_DEFAULT_MAX_REFINE;
     d.check_psd = 1;
     d.log_level = FLEXINV_LOG_WARN;
+    d.level = FLEXINV_LEVEL_ZERO;
+    d.mass_structure = FLEXINV_MASS_AUTO;
     *s = d;
 }
 
@@ -74,6 +76,13 @@ flexinv_status flexinv_i_check_settings(const flexinv_settings *s, flexinv_info 
     }
     if (s->log_level < 0 || s->log_level > FLEXINV_LOG_DEBUG) {
         return flexinv_i_fail(info, e, "log_level must be in 0..4 (got %d)", s->log_level);
+    }
+    if (s->level < FLEXINV_LEVEL_RIGID || s->level > FLEXINV_LEVEL_SECOND) {
+        return flexinv_i_fail(info, e, "level must be a flexinv_level, -1..2 (got %d)", s->level);
+    }
+    if (s->mass_structure < FLEXINV_MASS_AUTO || s->mass_structure > FLEXINV_MASS_GENERAL) {
+        return flexinv_i_fail(info, e, "mass_structure must be a flexinv_mass_structure, 0..2 (got %d)",
+                              s->mass_structure);
     }
     return FLEXINV_OK;
 }

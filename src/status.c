@@ -47,6 +47,7 @@ static const char *const status_text[FLEXINV_STATUS_COUNT_] = {
     "backend failed",
     "cancelled",
     "M_II not positive definite (needed by the chosen method)",
+    "M lacks the Kronecker structure M_s kron I3 needed for I5, I8, I9",
 };
 
 const char *flexinv_strerror(int status)
