@@ -101,6 +101,17 @@ FLEXINV_HIDDEN void flexinv_i_axpy_dd(flexinv_int n, double thi, double tlo, con
 FLEXINV_HIDDEN void flexinv_i_dot_dd2(flexinv_int n, const double *x, const double *yhi,
                                       const double *ylo, double *hi, double *lo);
 
+/* A double-double accumulator (hi s, lo t) for sums of strided dot products. */
+typedef struct flexinv_i_dd {
+    double s, t;
+} flexinv_i_dd;
+/* acc += sign * sum_{i<n} x[i inc] (yhi + ylo)[i inc], sign = +1 or -1 (exact). */
+FLEXINV_HIDDEN void flexinv_i_dd_acc(flexinv_i_dd *acc, flexinv_int n, flexinv_int inc,
+                                     double sign, const double *x, const double *yhi,
+                                     const double *ylo);
+/* The accumulated value rounded to double. */
+FLEXINV_HIDDEN double flexinv_i_dd_value(const flexinv_i_dd *acc);
+
 /* ---- the context -------------------------------------------------------- */
 
 struct flexinv_ctx {
@@ -139,6 +150,13 @@ struct flexinv_ctx {
     flexinv_result res;
     void *res_block;
     int have_result;
+
+    /* Higher-order invariants (higher.c), prepared at create. */
+    double *MRh_i, *MRh_i_lo; /* (M Rhat)(I, :), n_i x 3, double-double: Rhat is the
+                                 translational part of the rotation columns of R,
+                                 (e_a x s_p) at the translations of node p, 0 elsewhere */
+    int mass_kron;            /* M = M_s kron I3 on the translations, no coupling to rotations */
+    char mass_note[160];      /* why not, naming the first offending entry */
 };
 
 FLEXINV_HIDDEN flexinv_status flexinv_i_check_settings(const flexinv_settings *s,
@@ -294,5 +312,23 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_bounds(flexinv_ctx *ctx, flexinv_i_facto
                                                const double *Mof, const double *Mff,
                                                double *Mof_b, double *Mff_b,
                                                const double *cscale);
+
+/* ---- higher.c: the level, I5, I8, I9 -------------------------------------- */
+
+/* settings.outputs restricted to what settings.level includes. */
+FLEXINV_HIDDEN unsigned flexinv_i_level_outputs(const flexinv_settings *s);
+/* At create, on the full M: detects M = M_s kron I3 on the translations
+ * (ctx->mass_kron, ctx->mass_note) and forms (M Rhat)(I, :). */
+FLEXINV_HIDDEN flexinv_status flexinv_i_higher_setup(flexinv_ctx *ctx, const flexinv_i_csc *Mf,
+                                                     flexinv_info *info);
+/* The structure to use for the current settings (KRONECKER or GENERAL), or
+ * FLEXINV_E_NOT_KRONECKER; called before any eigensolve. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_higher_structure(const flexinv_ctx *ctx, int *structure,
+                                                         flexinv_info *info);
+/* I5 (3 m^2), I8 (9 m), I9 (9 m^2) of the normalised modes md->X with their
+ * products md->MXhi/lo = M_II X; NULL outputs are skipped. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_higher(flexinv_ctx *ctx, const flexinv_i_modes *md,
+                                               int structure, double *I5, double *I8,
+                                               double *I9, flexinv_info *info);
 
 #endif
