@@ -19,6 +19,23 @@
 #include <math.h>
 #include <string.h>
 
+/* PSD test of a narrow-band M through LAPACK's banded Cholesky. */
+static flexinv_status band_psd(flexinv_ctx *ctx, const flexinv_i_csc *Mf, double delta,
+                               flexinv_info *info)
+{
+    flexinv_int col = flexinv_i_band_chol_test(ctx, Mf, delta);
+    if (col < 0) {
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the PSD test of M");
+    }
+    if (col > 0) {
+        return flexinv_i_fail(info, FLEXINV_E_NOT_PSD,
+                              "M not positive semidefinite: Cholesky of M + %.2g I fails at dof "
+                              "%lld",
+                              delta, (long long)col - 1);
+    }
+    return FLEXINV_OK;
+}
+
 #ifdef FLEXINV_HAVE_SPARSE
 #include <cholmod.h>
 
@@ -213,17 +230,7 @@ flexinv_status flexinv_i_sparse_psd(flexinv_ctx *ctx, const flexinv_i_csc *Mf, d
 {
     /* A narrow band is cheaper through LAPACK than through CHOLMOD. */
     if (flexinv_i_csc_bandwidth(Mf) <= 64) {
-        flexinv_int col = flexinv_i_band_chol_test(ctx, Mf, delta);
-        if (col < 0) {
-            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the PSD test of M");
-        }
-        if (col > 0) {
-            return flexinv_i_fail(info, FLEXINV_E_NOT_PSD,
-                                  "M not positive semidefinite: Cholesky of M + %.2g I fails at "
-                                  "dof %lld",
-                                  delta, (long long)col - 1);
-        }
-        return FLEXINV_OK;
+        return band_psd(ctx, Mf, delta, info);
     }
     cholmod_common c;
     cholmod_l_start(&c);
@@ -270,17 +277,7 @@ flexinv_status flexinv_i_sparse_psd(flexinv_ctx *ctx, const flexinv_i_csc *Mf, d
     /* Narrow band: LAPACK decides; otherwise the test is skipped, with a
      * warning, rather than densifying a large matrix. */
     if (flexinv_i_csc_bandwidth(Mf) <= 256) {
-        flexinv_int col = flexinv_i_band_chol_test(ctx, Mf, delta);
-        if (col < 0) {
-            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the PSD test of M");
-        }
-        if (col > 0) {
-            return flexinv_i_fail(info, FLEXINV_E_NOT_PSD,
-                                  "M not positive semidefinite: Cholesky of M + %.2g I fails at "
-                                  "dof %lld",
-                                  delta, (long long)col - 1);
-        }
-        return FLEXINV_OK;
+        return band_psd(ctx, Mf, delta, info);
     }
     ctx->setup_warnings |= FLEXINV_W_PSD_UNCHECKED;
     flexinv_i_log(ctx, FLEXINV_LOG_WARN,
