@@ -59,7 +59,7 @@ message(STATUS "flexinv: FLEXINV_WITH_SPARSE = ${FLEXINV_WITH_SPARSE} (sparse ba
 set(FLEXINV_SOURCES
   src/alloc.c src/status.c src/settings.c src/sym.c src/model.c src/rigid.c src/xprec.c
   src/factor.c src/factor_band.c src/eig_dense.c src/lanczos.c src/refine.c src/backend.c
-  src/invariants.c src/api.c src/factor_sparse.c)
+  src/invariants.c src/api.c src/factor_sparse.c src/higher.c)
 
 # Per-target warning and sanitizer flags (never global CMAKE_C_FLAGS).
 set(FLEXINV_WARN -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes)

@@ -41,6 +41,8 @@ static void ctx_free_all(flexinv_ctx *ctx)
     flexinv_i_free(mem, ctx->MR_i_abs);
     flexinv_i_free(mem, ctx->I_o);
     flexinv_i_free(mem, ctx->basis);
+    flexinv_i_free(mem, ctx->MRh_i);
+    flexinv_i_free(mem, ctx->MRh_i_lo);
     flexinv_i_free(mem, ctx->res_block);
 }
 
@@ -170,7 +172,7 @@ static size_t layout_result(flexinv_ctx *ctx, flexinv_result *res, double *base,
                             int eigen)
 {
     const size_t r = (size_t)ctx->r, mm = (size_t)m, ni = (size_t)ctx->n_i;
-    const unsigned o = ctx->set.outputs;
+    const unsigned o = flexinv_i_level_outputs(&ctx->set);
     carver c = {base, 0};
     res->interior_dofs = (const flexinv_int *)take(&c, ni ? ni : 1, 1);
     res->I_o = take(&c, r * r, (o & FLEXINV_OUT_I_O) != 0);
@@ -185,6 +187,9 @@ static size_t layout_result(flexinv_ctx *ctx, flexinv_result *res, double *base,
     res->angle_bound = take(&c, mm, eigen);
     res->M_of_bound = take(&c, mm, eigen && (o & FLEXINV_OUT_M_OF));
     res->M_ff_bound = take(&c, mm, eigen);
+    res->I5 = take(&c, 3 * mm * mm, (o & FLEXINV_OUT_I5) != 0);
+    res->I8 = take(&c, 9 * mm, (o & FLEXINV_OUT_I8) != 0);
+    res->I9 = take(&c, 9 * mm * mm, (o & FLEXINV_OUT_I9) != 0);
     return c.count;
 }
 
@@ -199,9 +204,9 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         return flexinv_i_fail(info, FLEXINV_E_NULL, "ctx is NULL");
     }
     const double t0 = flexinv_i_now();
-    const unsigned o = ctx->set.outputs;
-    const unsigned mode_outputs =
-        FLEXINV_OUT_M_OF | FLEXINV_OUT_M_FF | FLEXINV_OUT_K_FF | FLEXINV_OUT_OMEGA | FLEXINV_OUT_PHI;
+    const unsigned o = flexinv_i_level_outputs(&ctx->set); /* the mask within the level */
+    const unsigned mode_outputs = FLEXINV_OUT_M_OF | FLEXINV_OUT_M_FF | FLEXINV_OUT_K_FF |
+                                  FLEXINV_OUT_OMEGA | FLEXINV_OUT_PHI | FLEXINV_OUT_HIGHER;
     const int need_modes = (o & mode_outputs) != 0;
     const flexinv_int n = ctx->n_i;
     flexinv_int m = !need_modes ? 0 : ctx->basis ? ctx->n_basis : ctx->set.n_modes;
@@ -209,6 +214,12 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
     flexinv_i_mem *mem = &ctx->mem;
     flexinv_status st = flexinv_i_check_modes(ctx, &ctx->set, info);
     if (st != FLEXINV_OK) {
+        return st;
+    }
+    /* I5, I8, I9: refuse an M without the required structure before any work. */
+    int hstruct = -1;
+    if ((o & FLEXINV_OUT_HIGHER) &&
+        (st = flexinv_i_higher_structure(ctx, &hstruct, info)) != FLEXINV_OK) {
         return st;
     }
     info->n_dofs = ctx->n;
@@ -331,6 +342,15 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
                 ((double *)res.omega)[j] = sqrt(fmax(eigen ? md.lambda[j] : kjj / mjj, 0.0));
             }
         }
+        /* ---- higher-order invariants (levels FIRST, SECOND; higher.c) ---- */
+        if (o & FLEXINV_OUT_HIGHER) {
+            st = flexinv_i_higher(ctx, &md, hstruct, (double *)res.I5, (double *)res.I8,
+                                  (double *)res.I9, info);
+            if (st != FLEXINV_OK) {
+                goto done;
+            }
+        }
+        /* ---- end of the higher-order invariants ---- */
         info->t_products = flexinv_i_now() - tp;
 
         /* Diagnostics. */
@@ -376,6 +396,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
     res.n_interior = n;
     res.n_rigid = ctx->r;
     res.n_modes = m;
+    res.mass_structure = (o & FLEXINV_OUT_HIGHER) ? hstruct : -1;
     for (int j = 0; j < 6; j++) {
         res.rigid_components[j] = j < ctx->r ? ctx->rigid[j] : -1;
     }

@@ -272,6 +272,9 @@ flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
     if (st == FLEXINV_OK) {
         st = flexinv_i_rigid_setup(ctx, &full[1], &full[0], info);
     }
+    if (st == FLEXINV_OK) { /* structure of M and (M R)_I for I5, I8, I9 (higher.c) */
+        st = flexinv_i_higher_setup(ctx, &full[0], info);
+    }
     if (st == FLEXINV_OK &&
         (flexinv_i_csc_sub(&ctx->mem, &full[1], ctx->interior, ctx->n_i, &ctx->Kii) != FLEXINV_OK ||
          flexinv_i_csc_sub(&ctx->mem, &full[0], ctx->interior, ctx->n_i, &ctx->Mii) != FLEXINV_OK)) {

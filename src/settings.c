@@ -81,7 +81,8 @@ flexinv_status flexinv_i_check_settings(const flexinv_settings *s, flexinv_info 
         return flexinv_i_fail(info, e, "level must be a flexinv_level, -1..2 (got %d)", s->level);
     }
     if (s->mass_structure < FLEXINV_MASS_AUTO || s->mass_structure > FLEXINV_MASS_GENERAL) {
-        return flexinv_i_fail(info, e, "mass_structure must be a flexinv_mass_structure, 0..2 (got %d)",
+        return flexinv_i_fail(info, e,
+                              "mass_structure must be a flexinv_mass_structure, 0..2 (got %d)",
                               s->mass_structure);
     }
     return FLEXINV_OK;

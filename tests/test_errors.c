@@ -1090,7 +1090,8 @@ static void test_outputs_untouched(void)
 }
 
 /* ------------------------------------------------------------------------ */
-/* FLEXINV_E_BACKEND_UNAVAILABLE: CSC input without the sparse backend. */
+/* FLEXINV_E_BACKEND_UNAVAILABLE: the sparse backend forced in a build without it.
+ * CSC input itself is accepted by every build (dense and banded backends). */
 
 static void test_backend_unavailable(void)
 {
@@ -1122,15 +1123,26 @@ static void test_backend_unavailable(void)
     flexinv_model a = r.mdl, b = r.mdl;
     a.mass = mc;
     b.stiffness = kc;
-    if (!sparse) {
-        expect_create_fail(&a, &s, FLEXINV_E_BACKEND_UNAVAILABLE, "^M&CSC", "CSC mass");
-        expect_create_fail(&b, &s, FLEXINV_E_BACKEND_UNAVAILABLE, "^K&CSC", "CSC stiffness");
-    } else {
-        /* Mixing kinds is not specified; both CSC must be accepted. */
-        a.stiffness = kc;
-        flexinv_ctx *ctx = create_ok(&a, &s, "CSC M and K with the sparse backend");
-        flexinv_destroy(ctx);
+    /* Mixed kinds and both CSC are accepted everywhere. */
+    flexinv_ctx *ctx = create_ok(&a, &s, "CSC mass, dense stiffness");
+    if (ctx) {
+        CHECK(flexinv_compute(ctx, NULL) == FLEXINV_OK, "compute with CSC mass");
     }
+    flexinv_destroy(ctx);
+    ctx = create_ok(&b, &s, "dense mass, CSC stiffness");
+    flexinv_destroy(ctx);
+    a.stiffness = kc;
+    s.backend = FLEXINV_BACKEND_SPARSE;
+    ctx = create_ok(&a, &s, "CSC M and K, sparse backend forced");
+    if (ctx) {
+        if (!sparse) {
+            expect_compute_fail(ctx, FLEXINV_E_BACKEND_UNAVAILABLE, "sparse",
+                                "sparse backend forced without CHOLMOD");
+        } else {
+            CHECK(flexinv_compute(ctx, NULL) == FLEXINV_OK, "sparse backend with CHOLMOD");
+        }
+    }
+    flexinv_destroy(ctx);
 }
 
 /* ------------------------------------------------------------------------ */
