@@ -294,7 +294,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     const flexinv_i_csc *Kc = &ctx->Kii, *Mc = &ctx->Mii;
     flexinv_i_mem *mem = &ctx->mem;
     flexinv_status st = FLEXINV_OK;
-    double *Xbest = NULL, *D = NULL, *dk = NULL;
+    double *D = NULL, *dk = NULL;
     refine_ws ws = {0};
     if (k > INT32_MAX / 64) {
         flexinv_i_free(mem, X0);
@@ -317,10 +317,9 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     ws.rho = flexinv_i_alloc_mat(mem, k, 1);
     ws.lwork = (lapack_int)(3 * k + 64 * k);
     ws.work = flexinv_i_alloc_mat(mem, ws.lwork, 1);
-    Xbest = flexinv_i_alloc_mat(mem, n, k);
     dk = flexinv_i_alloc_mat(mem, k, 1);
     if (!ws.T || !ws.KXh || !ws.KXl || !ws.MXh || !ws.MXl || !ws.Rs || !ws.Ar || !ws.Br ||
-        !ws.w || !ws.theta || !ws.rho || !ws.work || !Xbest || !dk) {
+        !ws.w || !ws.theta || !ws.rho || !ws.work || !dk) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the refinement (%lld x %lld)",
                             (long long)n, (long long)k);
         goto done;
@@ -357,16 +356,8 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "refinement step %d: max rho = %.3e", steps,
                           cur);
             if (!(cur < 0.5 * prev)) {
-                /* Stagnated: the previous iterate was at least as good. */
-                if (cur > prev) {
-                    memcpy(ws.X, Xbest, sizeof(double) * (size_t)n * (size_t)k);
-                    if ((st = ritz(Kc, Mc, &ws, info)) != FLEXINV_OK) {
-                        goto done;
-                    }
-                    if ((st = residual_norms(f, &ws)) != FLEXINV_OK) {
-            goto done;
-        }
-                }
+                /* Stagnated at the rounding floor: keep this iterate (its
+                 * bounds are computed for exactly what is returned). */
                 break;
             }
             if (m == 0 || cur <= 4.0 * DBL_EPSILON * DBL_EPSILON) {
@@ -381,7 +372,6 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
                 goto done;
             }
             prev = cur;
-            memcpy(Xbest, ws.X, sizeof(double) * (size_t)n * (size_t)k);
             /* Rs holds L^-1 S r; finish the solve and correct. */
             if ((st = f->ops->half_t(f, ws.Rs, k)) != FLEXINV_OK) {
                 goto done;
@@ -578,7 +568,6 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     out->m = m;
 
 done:
-    flexinv_i_free(mem, Xbest);
     flexinv_i_free(mem, D);
     flexinv_i_free(mem, dk);
     flexinv_i_free(mem, ws.X);
