@@ -1,4 +1,4 @@
-foreach(ex rod stability)
+foreach(ex rod stability floating_body)
   add_executable(${ex} ${ex}.c)
   set_target_properties(${ex} PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
   target_link_libraries(${ex} PRIVATE flexinv::flexinv m)

@@ -167,12 +167,16 @@ enum {
  *   plus O(n m (r + m)) double-double products. The behaviour of versions
  *   without levels.
  * - FIRST: + I5 and I8, from the products M_II Phi the zero order already
- *   forms: about 3 n_t m^2 + 18 n_t m double-double multiply-adds, memory
+ *   forms and the (M R)_I that create forms: 3 n_t m^2 + 18 n_t m
+ *   double-double multiply-adds (6 n_t m^2 for I5 with a general M), memory
  *   3 m^2 + 9 m doubles. J(q) and the rotation coupling to first order in q.
- * - SECOND: + I9: another 1.5 n_t m^2 with M = M_s kron I3 (the same
- *   products); with a general M (FLEXINV_MASS_GENERAL, six-dof beams and
- *   shells) 3 m more products with M_II (3 m nnz) plus 9 n_t m^2. Memory
- *   9 m^2 doubles. J(q) to second order (spin softening).
+ * - SECOND: + I9: another 4.5 n_t m^2 with M = M_s kron I3 (no new sparse
+ *   product); with a general M (six-dof beams and shells) 3 m more
+ *   double-double products with M_II (3 m nnz) plus 9 n_t m^2, workspace
+ *   9 n doubles. Memory 9 m^2 doubles. J(q) to second order (spin softening).
+ *
+ * Create does the same work at every level; it adds to the version without
+ * levels an O(nnz(M)) scan of M for its structure (flexinv_mass_structure).
  */
 typedef enum flexinv_level {
     FLEXINV_LEVEL_RIGID = -1, /**< rigid body: I1, I2, I7 (I_o) */
@@ -204,15 +208,23 @@ typedef enum flexinv_level {
  *   I8, I9 (the frame rotation of J_p, MBDyn's I10/I11 terms, is not part of
  *   the nine invariants).
  * - Six-dof nodes with consistent beam or shell mass (translations coupled to
- *   rotations, or translational blocks that are not a multiple of I3): I1..I4,
- *   I6, I7 are exact for the discrete model (the congruence R^T M R etc.);
- *   I5, I8, I9 are exact for the discrete kinetic energy above, which is an
- *   approximation of the element integrals of the element's own displacement
- *   interpolation: the frame's rotation of the nodal rotation dofs
- *   (omega x Psi q) is dropped and the element interpolates the nodal
- *   velocities of the rigidly moving deformed body with its own shape
- *   functions, so mixed components (axial x lateral) and slope terms
- *   differ from the continuum by O(h^2) in the element length h.
+ *   rotations, or translational blocks that are not a multiple of I3).
+ *   Exact for the discrete model: I1..I4, I6, I7 (the congruence R^T M R,
+ *   R^T M Phi_full, Phi^T M_II Phi), hence the first moment
+ *   c(q) = I2 + I3 q of the deformed body. Approximated: I5, I8, I9. They
+ *   are the exact expansion coefficients above (recomputing I_o and M_of at
+ *   the deformed node positions reproduces J(q) and the rotation coupling to
+ *   rounding), but that kinetic energy is not the element integral of the
+ *   element's own displacement field: the frame's rotation of the nodal
+ *   rotations (omega x Psi q) is dropped, and the element interpolates the
+ *   nodal velocities of the rigidly moving deformed body with its own
+ *   shape functions (zero slopes, mixed axial and lateral interpolation).
+ *   The difference is O(h^2) in the element length h (tests/test_higher.c
+ *   measures 1.1e-1, 3.3e-2, 8.5e-3 relative for a cantilever of 4, 8, 16
+ *   elements). Consequences, also O(h^2): I5 is not exactly skew
+ *   (I5_jk + I5_kj != 0), and the translation-rotation block of
+ *   R(q)^T M R(q) is not (I2 + I3 q)~ (the invariants' mass matrix uses the
+ *   exact first moment there).
  */
 typedef enum flexinv_mass_structure {
     /** Detect at create: M = M_s kron I3 on the translations, uncoupled from
@@ -449,7 +461,9 @@ typedef struct flexinv_result {
     /** I5, 3 m^2: I5[c + 3 (k + m j)] = component c (x, y, z) of
      *  I5_jk = sum_p m_p phi_pj x phi_pk, i.e. [j][k][3] row-major, or for each
      *  j the 3 x m column-major matrix I5_j whose column k is I5_jk.
-     *  I5_kj = -I5_jk and I5_jj = 0 exactly. */
+     *  I5_kj = -I5_jk and I5_jj = 0 exactly with mass_structure KRONECKER;
+     *  GENERAL: see flexinv_mass_structure. The rotation coupling is
+     *  I4 + sum_j I5_j q_j (I4: the rx, ry, rz rows of M_of). */
     const double *I5;
     /** I8, 9 m: I8[a + 3 b + 9 j] = (I8_j)_ab, I8_j = sum_p m_p s_p~ phi_pj~ (3 x 3
      *  column-major per mode; [j][b][a] row-major). */

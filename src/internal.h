@@ -155,6 +155,7 @@ struct flexinv_ctx {
     double *MRh_i, *MRh_i_lo; /* (M Rhat)(I, :), n_i x 3, double-double: Rhat is the
                                  translational part of the rotation columns of R,
                                  (e_a x s_p) at the translations of node p, 0 elsewhere */
+    int rot_src[3];           /* MRh_i holds column a (the rotation about a is not in R) */
     int mass_kron;            /* M = M_s kron I3 on the translations, no coupling to rotations */
     char mass_note[160];      /* why not, naming the first offending entry */
 };

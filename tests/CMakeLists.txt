@@ -15,6 +15,7 @@ endforeach()
 if(FLEXINV_BUILD_EXAMPLES)
   add_test(NAME example_rod COMMAND rod)
   add_test(NAME example_rod_args COMMAND rod --elements 50 --modes 8 --lumped)
+  add_test(NAME example_floating_body COMMAND floating_body --quick)
 endif()
 
 # A consumer program built against the installed package (CMake and pkg-config).
@@ -37,4 +38,18 @@ if(FLEXINV_TEST_SANITIZERS)
     COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
             -DWORK=${CMAKE_CURRENT_BINARY_DIR}/sanitizers
             -P ${CMAKE_CURRENT_SOURCE_DIR}/sanitizers.cmake)
+endif()
+
+# test_threads runs contexts on several pthreads; with FLEXINV_TEST_SANITIZERS
+# also under ThreadSanitizer (clang sub-build of the library and test_threads).
+if(TARGET test_threads)
+  find_package(Threads REQUIRED)
+  target_link_libraries(test_threads PRIVATE Threads::Threads)
+  if(FLEXINV_TEST_SANITIZERS)
+    add_test(NAME tsan
+      COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+              -DWORK=${CMAKE_CURRENT_BINARY_DIR}/tsan
+              -DSUPP=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/tsan.cmake)
+  endif()
 endif()

@@ -1,0 +1,503 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The linearization level and the higher-order inertia invariants I5, I8, I9
+ * (ADAMS/MBDyn numbering, REFERENCE.md section 3), and the sign conventions
+ * of other codes.
+ *
+ * Definition used for every mass matrix. Let R(x) be the rigid-body map at
+ * node positions x (rigid.c): translation rows [I3 (x_p - o)~^T], rotation
+ * rows [0 I3]. For the deformed body x = s + Phi q moving with the frame the
+ * nodal velocities are v = R(s + Phi q) nu + Phi_full qdot, and R depends on q
+ * only through the rotation columns of the translation rows:
+ *
+ *     R_rot(q) = R_rot + sum_j q_j R_j,    R_j = -Phi~_j,
+ *
+ * Phi~_j the stacked skew blocks phi_pj~ of the translations of mode j (zero
+ * rows at rotation dofs and at the boundary, where Phi_full vanishes). The
+ * kinetic energy (1/2) v^T M v then has the exact expansion
+ *
+ *     J(q) = R_rot(q)^T M R_rot(q) = I7 - sum_j (I8_j + I8_j^T) q_j
+ *                                  - sum_jk I9_jk q_j q_k,
+ *     R_rot(q)^T M Phi_full = I4 + sum_j I5_j q_j,
+ *
+ * with (a~ b = a x b, e_c the unit vectors)
+ *
+ *     I5_jk      = -Phi~_j^T M phi_k       = sum_t phi_tj x (M_II phi_k)_t
+ *     (I8_j)_ac  =  R_rot,a^T M Phi~_j e_c = (sum_t (M R_rot,a)_t x phi_tj)_c
+ *     (I9_jk)_ac = -(Phi~_j e_a)^T M Phi~_k e_c
+ *                = (sum_t phi_tj x (M_II Phi~_k e_c)_t)_a
+ *
+ * (sums over interior nodes t, translation components only; a x b of two
+ * 3-vectors with absent components zero). For M = M_s kron I3 these reduce
+ * to the table of REFERENCE.md: lumped masses give the node sums, consistent
+ * solid masses the exact continuum integrals (flexinv.h).
+ *
+ * Which parts of M enter (the Craig-Bampton partition, Phi_full = [0; Phi]).
+ * I5 and I9 are products of Phi~ or Phi from both sides, so only M_II enters.
+ * I8 is not: R_rot is non-zero at the boundary nodes (offsets s_b != 0 once
+ * the boundary has more than the origin node), so M_BI enters through
+ * R_rot^T M. It enters only as the product (M R_rot)(I, :), which create
+ * forms anyway for M_of (rigid.c): the rotation columns of ctx->MR_i. The
+ * reasoning "the interior block suffices for I8" holds only when every
+ * boundary node sits at the origin; tests/test_higher.c shows the difference
+ * on a clamped face.
+ *
+ * Evaluation. KRONECKER (M = M_s kron I3 on the translations, no coupling to
+ * the rotations): with W = M_II Phi (formed for M_ff), the 3 x 3 blocks
+ * C_jk[a][b] = sum_t phi_tj[a] W_tk[b] give I9_jk = C_jk^T - tr(C_jk) I3 and
+ * I5_jk the axial vector of C_jk - C_jk^T: no new sparse product.
+ * GENERAL: I9 needs Z = M_II Phi~_k (3 products per mode), and I5 every
+ * pair (j, k). Every sum is accumulated in double-double (xprec.c), as M_ff
+ * is. I9_kj = I9_jk^T (M symmetric) and, for KRONECKER, I5_kj = -I5_jk and
+ * I5_jj = 0 hold in exact arithmetic and are imposed, so each such pair is
+ * computed once. With a general M the I5 of this definition is not skew:
+ * Phi~_j^T M phi_k + Phi~_k^T M phi_j vanishes only when the translation
+ * blocks of M are multiples of I3 and uncoupled from the rotations.
+ *
+ * What the definition does not contain: the translation-rotation block of
+ * R(q)^T M R(q). The invariants' mass matrix uses c(q) = I2 + I3 q there,
+ * with I3 = R_t^T M Phi_full the exact first moment of the FE displacement
+ * field (the rows of M_of); for KRONECKER both agree, for a general M the
+ * congruence block (nodal translations only) differs at O(h^2).
+ *
+ * Workspace: none at levels below SECOND; GENERAL at SECOND 9 n_i doubles.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+unsigned flexinv_i_level_outputs(const flexinv_settings *s)
+{
+    unsigned keep;
+    switch (s->level) {
+    case FLEXINV_LEVEL_RIGID:
+        keep = FLEXINV_OUT_I_O | FLEXINV_OUT_R;
+        break;
+    case FLEXINV_LEVEL_FIRST:
+        keep = FLEXINV_OUT_ALL & ~(unsigned)FLEXINV_OUT_I9;
+        break;
+    case FLEXINV_LEVEL_SECOND:
+        keep = FLEXINV_OUT_ALL;
+        break;
+    default:
+        keep = FLEXINV_OUT_ALL & ~(unsigned)FLEXINV_OUT_HIGHER;
+        break;
+    }
+    return s->outputs & keep;
+}
+
+/* ---- structure of M, at create ------------------------------------------ */
+
+/* A(i, j) of a CSC matrix with sorted rows; 0 when not stored. */
+static double csc_get(const flexinv_i_csc *A, flexinv_int i, flexinv_int j)
+{
+    flexinv_int lo = A->colptr[j], hi = A->colptr[j + 1] - 1;
+    while (lo <= hi) {
+        flexinv_int mid = lo + (hi - lo) / 2;
+        if (A->rowind[mid] == i) {
+            return A->val[mid];
+        }
+        if (A->rowind[mid] < i) {
+            lo = mid + 1;
+        } else {
+            hi = mid - 1;
+        }
+    }
+    return 0.0;
+}
+
+/* Records the first entry that breaks M = M_s kron I3 on the translations. */
+static void not_kron(flexinv_ctx *ctx, flexinv_int i, flexinv_int j, double v, const char *why)
+{
+    const int d = ctx->ndpn;
+    ctx->mass_kron = 0;
+    snprintf(ctx->mass_note, sizeof ctx->mass_note,
+             "M(%lld,%lld) = %.3g (%s node %lld, %s node %lld) %s", (long long)i, (long long)j,
+             v, flexinv_component_name(ctx->comp[i % d], 0),
+             (long long)(i / d), flexinv_component_name(ctx->comp[j % d], 0), (long long)(j / d),
+             why);
+}
+
+/* M = M_s kron I3 on the translations: every translation block M_pq is a
+ * multiple of I_3 (of the components present), and translations do not
+ * couple to rotations; the rotation block is free (nodal rotary inertias).
+ * Entries are compared within sym_tol max|M|, the tolerance of the symmetry
+ * test. Both directions are checked against the first translation
+ * component s0, so that a missing entry is found as well as a wrong one.
+ * Cost O(nnz log(entries per column)). */
+static void detect_kron(flexinv_ctx *ctx, const flexinv_i_csc *Mf)
+{
+    const int d = ctx->ndpn;
+    int s0 = -1;
+    for (int c = 0; c < 3 && s0 < 0; c++) {
+        s0 = ctx->slot[c];
+    }
+    ctx->mass_kron = 1;
+    ctx->mass_note[0] = '\0';
+    if (s0 < 0) {
+        return; /* no translations: I5, I8, I9 vanish */
+    }
+    const double tol = ctx->set.sym_tol * Mf->amax;
+    for (flexinv_int j = 0; j < Mf->n; j++) {
+        const flexinv_int q = j / d;
+        const int sj = (int)(j % d), cj = ctx->comp[sj];
+        for (flexinv_int p = Mf->colptr[j]; p < Mf->colptr[j + 1]; p++) {
+            const flexinv_int i = Mf->rowind[p], pn = i / d;
+            const int si = (int)(i % d), ci = ctx->comp[si];
+            const double v = Mf->val[p];
+            if (ci >= 3 && cj >= 3) {
+                continue;
+            }
+            if ((ci < 3) != (cj < 3)) {
+                if (fabs(v) > tol) {
+                    not_kron(ctx, i, j, v, "couples a translation to a rotation");
+                    return;
+                }
+            } else if (ci != cj) {
+                if (fabs(v) > tol) {
+                    not_kron(ctx, i, j, v, "couples two translation directions");
+                    return;
+                }
+            } else if (si != s0) {
+                double ref = csc_get(Mf, pn * d + s0, q * d + s0);
+                if (fabs(v - ref) > tol) {
+                    not_kron(ctx, i, j, v, "differs from the first direction's entry");
+                    return;
+                }
+            } else {
+                for (int c = 0; c < 3; c++) {
+                    const int s = ctx->slot[c];
+                    if (s >= 0 && s != s0 && fabs(csc_get(Mf, pn * d + s, q * d + s) - v) > tol) {
+                        not_kron(ctx, pn * d + s, q * d + s, csc_get(Mf, pn * d + s, q * d + s),
+                                 "differs from the first direction's entry");
+                        return;
+                    }
+                }
+            }
+        }
+    }
+}
+
+flexinv_status flexinv_i_higher_setup(flexinv_ctx *ctx, const flexinv_i_csc *Mf,
+                                      flexinv_info *info)
+{
+    detect_kron(ctx, Mf);
+    /* (M R_rot,a)(I, :) is a column of ctx->MR_i whenever the rotation about
+     * axis a is a rigid component. Otherwise (planar layouts, a rod) R_rot,a
+     * has no rotation-dof rows and equals Rhat_a = e_a x s at the
+     * translations present; it is formed here only if it is not identically
+     * zero (e.g. a planar model with out-of-plane coordinates), so the
+     * usual models pay nothing. */
+    int need[3], k = 0;
+    for (int a = 0; a < 3; a++) {
+        const int c1 = (a + 1) % 3, c2 = (a + 2) % 3;
+        need[a] = 0;
+        for (flexinv_int node = 0; node < ctx->n_nodes && !need[a]; node++) {
+            const double *x = ctx->coords + 3 * node;
+            need[a] = (ctx->slot[c1] >= 0 && x[c2] != ctx->origin[c2]) ||
+                      (ctx->slot[c2] >= 0 && x[c1] != ctx->origin[c1]);
+        }
+        for (flexinv_int j = 0; j < ctx->r; j++) {
+            need[a] = need[a] && ctx->rigid[j] != 3 + a;
+        }
+        ctx->rot_src[a] = need[a] ? 1 : 0;
+        k += need[a];
+    }
+    if (k == 0 || ctx->n_i == 0) {
+        return FLEXINV_OK;
+    }
+    const flexinv_int N = ctx->n;
+    ctx->MRh_i = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, 3);
+    ctx->MRh_i_lo = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, 3);
+    double *Rh = flexinv_i_alloc_mat(&ctx->mem, N, 3);
+    double *W = flexinv_i_alloc_mat(&ctx->mem, N, 3);
+    double *Wlo = flexinv_i_alloc_mat(&ctx->mem, N, 3);
+    flexinv_status st = FLEXINV_OK;
+    if (!ctx->MRh_i || !ctx->MRh_i_lo || !Rh || !W || !Wlo) {
+        st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for M R (higher-order invariants)");
+        goto done;
+    }
+    memset(Rh, 0, sizeof(double) * 3 * (size_t)N);
+    memset(ctx->MRh_i, 0, sizeof(double) * 3 * (size_t)ctx->n_i);
+    memset(ctx->MRh_i_lo, 0, sizeof(double) * 3 * (size_t)ctx->n_i);
+    for (flexinv_int node = 0; node < ctx->n_nodes; node++) {
+        double s[3];
+        for (int x = 0; x < 3; x++) {
+            s[x] = ctx->coords[3 * node + x] - ctx->origin[x];
+        }
+        for (int a = 0; a < 3; a++) {
+            /* (e_a x s)_c is s_{a+2} at c = a+1 and -s_{a+1} at c = a+2. */
+            const int c1 = (a + 1) % 3, c2 = (a + 2) % 3;
+            if (ctx->slot[c1] >= 0) {
+                Rh[node * ctx->ndpn + ctx->slot[c1] + a * N] = -s[c2];
+            }
+            if (ctx->slot[c2] >= 0) {
+                Rh[node * ctx->ndpn + ctx->slot[c2] + a * N] = s[c1];
+            }
+        }
+    }
+    flexinv_i_matvec_dd(Mf, Rh, 3, W, Wlo);
+    for (int a = 0; a < 3; a++) {
+        for (flexinv_int i = 0; i < ctx->n_i && need[a]; i++) {
+            ctx->MRh_i[i + a * ctx->n_i] = W[ctx->interior[i] + a * N];
+            ctx->MRh_i_lo[i + a * ctx->n_i] = Wlo[ctx->interior[i] + a * N];
+        }
+    }
+done:
+    flexinv_i_free(&ctx->mem, Rh);
+    flexinv_i_free(&ctx->mem, W);
+    flexinv_i_free(&ctx->mem, Wlo);
+    return st;
+}
+
+flexinv_status flexinv_i_higher_structure(const flexinv_ctx *ctx, int *structure,
+                                          flexinv_info *info)
+{
+    const int ms = ctx->set.mass_structure;
+    int rot_dofs = 0;
+    for (int c = 3; c < 6; c++) {
+        rot_dofs = rot_dofs || ctx->slot[c] >= 0;
+    }
+    if (ms == FLEXINV_MASS_GENERAL) {
+        *structure = FLEXINV_MASS_GENERAL;
+    } else if (ctx->mass_kron) {
+        *structure = FLEXINV_MASS_KRONECKER;
+    } else if (ms == FLEXINV_MASS_AUTO && rot_dofs) {
+        *structure = FLEXINV_MASS_GENERAL; /* beams, shells: the documented approximation */
+    } else {
+        return flexinv_i_fail(info, FLEXINV_E_NOT_KRONECKER,
+                              "%s: not M_s kron I3 (mass_structure %s); MASS_GENERAL takes any M",
+                              ctx->mass_note, ms == FLEXINV_MASS_AUTO ? "AUTO" : "KRONECKER");
+    }
+    return FLEXINV_OK;
+}
+
+/* ---- the invariants, at compute ---------------------------------------- */
+
+/* Interior nodes: ndpn consecutive interior dofs each, translation c at
+ * offset slot[c] (or absent). */
+typedef struct nodal {
+    flexinv_int nt; /* interior nodes */
+    int d;          /* dofs per node = stride */
+    int sl[3];      /* slot of ux, uy, uz, -1 if absent */
+} nodal;
+
+/* sum_t x_t x w_t over interior nodes, x plain, w double-double; each
+ * component one double-double sum of both products, rounded once. */
+static void cross_sum(const nodal *g, const double *x, const double *whi, const double *wlo,
+                      double out[3])
+{
+    for (int c = 0; c < 3; c++) {
+        const int c1 = g->sl[(c + 1) % 3], c2 = g->sl[(c + 2) % 3];
+        flexinv_i_dd acc = {0.0, 0.0};
+        if (c1 >= 0 && c2 >= 0) {
+            flexinv_i_dd_acc(&acc, g->nt, g->d, 1.0, x + c1, whi + c2, wlo + c2);
+            flexinv_i_dd_acc(&acc, g->nt, g->d, -1.0, x + c2, whi + c1, wlo + c1);
+        }
+        out[c] = flexinv_i_dd_value(&acc);
+    }
+}
+
+/* sum_t x_t[a] w_t[b]. */
+static double comp_dot(const nodal *g, int a, int b, const double *x, const double *whi,
+                       const double *wlo)
+{
+    flexinv_i_dd acc = {0.0, 0.0};
+    if (g->sl[a] >= 0 && g->sl[b] >= 0) {
+        flexinv_i_dd_acc(&acc, g->nt, g->d, 1.0, x + g->sl[a], whi + g->sl[b], wlo + g->sl[b]);
+    }
+    return flexinv_i_dd_value(&acc);
+}
+
+/* (M R_rot,a)(I, :): a column of MR_i, of MRh_i (higher_setup), or NULL
+ * when R_rot,a vanishes identically. */
+static void rot_column(const flexinv_ctx *ctx, int a, const double **hi, const double **lo)
+{
+    for (flexinv_int j = 0; j < ctx->r; j++) {
+        if (ctx->rigid[j] == 3 + a) {
+            *hi = ctx->MR_i + j * ctx->n_i;
+            *lo = ctx->MR_i_lo + j * ctx->n_i;
+            return;
+        }
+    }
+    *hi = ctx->rot_src[a] ? ctx->MRh_i + a * ctx->n_i : NULL;
+    *lo = ctx->rot_src[a] ? ctx->MRh_i_lo + a * ctx->n_i : NULL;
+}
+
+flexinv_status flexinv_i_higher(flexinv_ctx *ctx, const flexinv_i_modes *md, int structure,
+                                double *I5, double *I8, double *I9, flexinv_info *info)
+{
+    const flexinv_int n = ctx->n_i, m = md->m;
+    nodal g;
+    g.d = ctx->ndpn;
+    g.nt = n / ctx->ndpn;
+    for (int c = 0; c < 3; c++) {
+        g.sl[c] = ctx->slot[c];
+    }
+    const double *X = md->X, *Wh = md->MXhi, *Wl = md->MXlo;
+    if (I5 && structure == FLEXINV_MASS_KRONECKER) {
+        /* sum_pq mu_pq phi_pj x phi_qk is skew in (j, k): one pass per pair. */
+        for (flexinv_int j = 0; j < m; j++) {
+            double *d = I5 + 3 * (j + m * j);
+            d[0] = d[1] = d[2] = 0.0;
+            for (flexinv_int k = j + 1; k < m; k++) {
+                double v[3];
+                cross_sum(&g, X + j * n, Wh + k * n, Wl + k * n, v);
+                for (int c = 0; c < 3; c++) {
+                    I5[c + 3 * (k + m * j)] = v[c];
+                    I5[c + 3 * (j + m * k)] = -v[c];
+                }
+            }
+        }
+    } else if (I5) {
+        /* A general M (translation blocks not multiples of I3, or coupled to
+         * rotations) makes -Phi~_j^T M phi_k skew only approximately (to
+         * O(h^2) for beams): every pair is evaluated. */
+        for (flexinv_int j = 0; j < m; j++) {
+            for (flexinv_int k = 0; k < m; k++) {
+                cross_sum(&g, X + j * n, Wh + k * n, Wl + k * n, I5 + 3 * (k + m * j));
+            }
+        }
+    }
+    if (I8 && m > 0) { /* m > 0 implies n > 0 */
+        for (int a = 0; a < 3; a++) {
+            const double *rh, *rl;
+            rot_column(ctx, a, &rh, &rl);
+            for (flexinv_int j = 0; j < m; j++) {
+                /* (I8_j)_ac = (sum_t (M R_rot,a)_t x phi_tj)_c = -(sum phi x M R)_c */
+                double v[3] = {0.0, 0.0, 0.0};
+                if (rh) {
+                    cross_sum(&g, X + j * n, rh, rl, v);
+                }
+                for (int c = 0; c < 3; c++) {
+                    I8[a + 3 * c + 9 * j] = -v[c];
+                }
+            }
+        }
+    }
+    if (!I9 || m == 0) {
+        return FLEXINV_OK;
+    }
+    if (structure == FLEXINV_MASS_KRONECKER) {
+        for (flexinv_int j = 0; j < m; j++) {
+            for (flexinv_int k = j; k < m; k++) {
+                double C[9], B[9];
+                for (int a = 0; a < 3; a++) {
+                    for (int b = 0; b < 3; b++) {
+                        C[a + 3 * b] = comp_dot(&g, a, b, X + j * n, Wh + k * n, Wl + k * n);
+                    }
+                }
+                if (k == j) { /* C_jj is symmetric in exact arithmetic */
+                    for (int a = 0; a < 3; a++) {
+                        for (int b = 0; b < a; b++) {
+                            C[a + 3 * b] = C[b + 3 * a] = 0.5 * (C[a + 3 * b] + C[b + 3 * a]);
+                        }
+                    }
+                }
+                const double tr = C[0] + C[4] + C[8];
+                for (int a = 0; a < 3; a++) {
+                    for (int b = 0; b < 3; b++) {
+                        B[a + 3 * b] = C[b + 3 * a] - (a == b ? tr : 0.0);
+                    }
+                }
+                for (int a = 0; a < 3; a++) {
+                    for (int b = 0; b < 3; b++) {
+                        I9[a + 3 * b + 9 * (k + m * j)] = B[a + 3 * b];
+                        I9[b + 3 * a + 9 * (j + m * k)] = B[a + 3 * b];
+                    }
+                }
+            }
+        }
+        return FLEXINV_OK;
+    }
+
+    /* GENERAL: Z = M_II Phi~_k, column c at node t = (phi_tk x e_c) at the
+     * translations: (phi x e_c) is phi_{c+2} at c+1 and -phi_{c+1} at c+2. */
+    double *V = flexinv_i_alloc_mat(&ctx->mem, n > 0 ? n : 1, 9);
+    if (!V) {
+        return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for M_II Phi~ (%lld dofs)",
+                              (long long)n);
+    }
+    double *Zh = V + 3 * n, *Zl = V + 6 * n;
+    for (flexinv_int k = 0; k < m; k++) {
+        memset(V, 0, sizeof(double) * 3 * (size_t)n);
+        const double *x = X + k * n;
+        for (flexinv_int t = 0; t < g.nt; t++) {
+            for (int c = 0; c < 3; c++) {
+                const int c1 = g.sl[(c + 1) % 3], c2 = g.sl[(c + 2) % 3];
+                const flexinv_int base = t * g.d;
+                if (c1 >= 0 && c2 >= 0) {
+                    V[base + c1 + c * n] = x[base + c2];
+                    V[base + c2 + c * n] = -x[base + c1];
+                }
+            }
+        }
+        flexinv_i_matvec_dd(&ctx->Mii, V, 3, Zh, Zl);
+        for (flexinv_int j = 0; j <= k; j++) {
+            double B[9];
+            for (int c = 0; c < 3; c++) {
+                double v[3];
+                cross_sum(&g, X + j * n, Zh + c * n, Zl + c * n, v);
+                for (int a = 0; a < 3; a++) {
+                    B[a + 3 * c] = v[a];
+                }
+            }
+            if (j == k) {
+                for (int a = 0; a < 3; a++) {
+                    for (int b = 0; b < a; b++) {
+                        B[a + 3 * b] = B[b + 3 * a] = 0.5 * (B[a + 3 * b] + B[b + 3 * a]);
+                    }
+                }
+            }
+            for (int a = 0; a < 3; a++) {
+                for (int b = 0; b < 3; b++) {
+                    I9[a + 3 * b + 9 * (k + m * j)] = B[a + 3 * b];
+                    I9[b + 3 * a + 9 * (j + m * k)] = B[a + 3 * b];
+                }
+            }
+        }
+    }
+    flexinv_i_free(&ctx->mem, V);
+    return FLEXINV_OK;
+}
+
+/* ---- sign conventions ---------------------------------------------------- */
+
+double flexinv_convention_sign(int invariant, int convention)
+{
+    if (invariant < 1 || invariant > 9) {
+        return 0.0;
+    }
+    switch (convention) {
+    case FLEXINV_CONVENTION_ADAMS:
+        return 1.0;
+    case FLEXINV_CONVENTION_MBDYN:
+        return invariant == 8 ? -1.0 : 1.0;
+    case FLEXINV_CONVENTION_EXUDYN:
+        return (invariant == 4 || invariant == 5 || invariant == 8 || invariant == 9) ? -1.0 : 1.0;
+    default:
+        return 0.0;
+    }
+}
+
+flexinv_status flexinv_convert_sign(int invariant, int from, int to, flexinv_int count,
+                                    const double *in, double *out)
+{
+    const double f = flexinv_convention_sign(invariant, from) *
+                     flexinv_convention_sign(invariant, to);
+    if (f == 0.0) {
+        return FLEXINV_E_SETTINGS;
+    }
+    if (count < 0) {
+        return FLEXINV_E_DIM;
+    }
+    if (count > 0 && (!in || !out)) {
+        return FLEXINV_E_NULL;
+    }
+    for (flexinv_int i = 0; i < count; i++) {
+        out[i] = f * in[i];
+    }
+    return FLEXINV_OK;
+}
