@@ -45,6 +45,11 @@ endif()
 if(TARGET test_threads)
   find_package(Threads REQUIRED)
   target_link_libraries(test_threads PRIVATE Threads::Threads)
+  # Again with single-threaded OpenBLAS: the test's threads then run the
+  # library truly concurrently instead of queueing for OpenBLAS's pool.
+  add_test(NAME test_threads_blas1 COMMAND test_threads 5)
+  set_tests_properties(test_threads_blas1 PROPERTIES
+    ENVIRONMENT "OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
   if(FLEXINV_TEST_SANITIZERS)
     add_test(NAME tsan
       COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}

@@ -15,10 +15,11 @@
  *
  * The serial run of every body is the reference (computed twice: the
  * library must first be deterministic on one thread). Then, for 2, 4 and
- * 8 threads, every thread runs ROUNDS rounds; in a round it evaluates every
- * body once, starting at a different body than its neighbours so that
- * different bodies overlap: create its own context, compute, copy the
- * results, destroy. Threads start each round together (a barrier).
+ * 8 threads, ROUNDS rounds: a round has max(7, threads) jobs, job i being
+ * body i mod 7 on thread (i + round) mod threads, so different bodies run
+ * side by side and move between threads from round to round. A job creates
+ * its own context, computes, copies the results and destroys the context.
+ * Threads start each round together (a barrier).
  *
  * Every copy is compared with memcmp against the reference: create and
  * compute statuses, every flexinv_info field except the timings (warnings,
@@ -31,7 +32,12 @@
  *
  * OpenBLAS runs its own thread pool under the library; results must still
  * be bitwise equal (the library aligns its buffers to 64 bytes, so SIMD
- * kernels split work the same way in every run).
+ * kernels split work the same way in every run). CTest runs this test with
+ * the default OpenBLAS pool and again (test_threads_blas1) with
+ * OPENBLAS_NUM_THREADS=1. Concurrent callers queue for the pthread OpenBLAS
+ * pool: on 2 cores, 8 threads evaluated about 35 times fewer bodies per
+ * second than 2 threads (measured, OpenBLAS 0.3.21 pthread), against the
+ * same rate with OPENBLAS_NUM_THREADS=1; hence the few jobs per round.
  *
  * Arguments: the number of rounds (default 3; tests/tsan.cmake runs fewer
  * under ThreadSanitizer), or --shared-context (see below).
@@ -435,6 +441,7 @@ static int cmp_snap(const snap *a, const snap *b, report *r)
     if (!a->have_result || !b->have_result) {
         return r->mismatches - before;
     }
+    const int sizes_before = r->mismatches;
     CMP_INT(n_dofs, "result");
     CMP_INT(n_interior, "result");
     CMP_INT(n_rigid, "result");
@@ -443,7 +450,7 @@ static int cmp_snap(const snap *a, const snap *b, report *r)
     if (memcmp(a->rigid_components, b->rigid_components, sizeof a->rigid_components) != 0) {
         rep(r, "  result rigid_components differ\n");
     }
-    if (r->mismatches != before) {
+    if (r->mismatches != sizes_before) {
         return r->mismatches - before; /* sizes differ: arrays not comparable */
     }
     if ((a->interior_dofs == NULL) != (b->interior_dofs == NULL) ||
