@@ -35,7 +35,7 @@ set logscale xy
 set format x '10^{%L}'
 set format y '10^{%L}'
 set grid xtics ytics mxtics mytics lc rgb '#dddddd'
-set key bottom left box opaque font ',9' spacing 1.1
+set key top right box opaque font ',9' spacing 1.1
 set xlabel 'wall time t_{total} = create + compute [s]'
 set ylabel 'relative error'
 f = '$TXT'
@@ -44,11 +44,13 @@ sel(m, b, c) = (strcol(1) eq m && strcol(2) eq b) ? column(c) : NaN
 B = 'dense banded sparse'
 array C[3] = ['#1f77b4', '#d62728', '#2ca02c']
 set multiplot layout 1,2 title 'flexinv: error against run time, dense / banded / sparse backend (m = $M)' font ',13'
+set yrange [1e-14:1e-1]
 set title 'axial rod, linear elements, n = $ROD_RANGE (exact: omega_1 = pi/2, M_{of}(0,0) = 2/pi)'
 plot for [i=1:3] f using (sel('rod', word(B, i), 7)):(sel('rod', word(B, i), 12)) \
        with linespoints lw 2 dt 1 pt 7 ps 1.0 lc rgb C[i] title word(B, i).': omega_1', \
      for [i=1:3] f using (sel('rod', word(B, i), 7)):(sel('rod', word(B, i), 13)) \
        with linespoints lw 2 dt 2 pt 9 ps 1.1 lc rgb C[i] title word(B, i).': M_{of}(0,0)'
+set yrange [1e-5:1e1]
 set title '3D solid, trilinear bricks $SOLID_RANGE (vs Richardson limit of $SOLID_REF)'
 plot for [i=1:3] f using (sel('solid', word(B, i), 7)):(sel('solid', word(B, i), 12)) \
        with linespoints lw 2 dt 1 pt 7 ps 1.0 lc rgb C[i] title word(B, i).': omega_1', \

@@ -108,9 +108,9 @@ static int beam_build(beam *b, int nx, int ny, int nz, double L, double W, doubl
                 const double dd = dx[a][0] * dx[c][0] + dx[a][1] * dx[c][1] + dx[a][2] * dx[c][2];
                 for (int s = 0; s < 3; s++) {
                     for (int t = 0; t < 3; t++) {
-                        Ke[3 * a + s][3 * c + t] += det * (lam * dx[a][s] * dx[c][t] +
-                                                           mu * dx[a][t] * dx[c][s] +
-                                                           (s == t ? mu * dd : 0.0));
+                        Ke[3 * a + s][3 * c + t] +=
+                            det * (lam * dx[a][s] * dx[c][t] + mu * dx[a][t] * dx[c][s] +
+                                   (s == t ? mu * dd : 0.0));
                     }
                 }
             }
@@ -195,9 +195,9 @@ static int invariants(const beam *b, int m, int level, int mass_structure, body 
     flexinv_settings s;
     flexinv_settings_default(&s);
     s.n_modes = m;
-    s.level = level;                 /* this alone selects I5, I8 (FIRST) and I9 (SECOND) */
+    s.level = level; /* this alone selects I5, I8 (FIRST) and I9 (SECOND) */
     s.mass_structure = mass_structure;
-    s.outputs |= FLEXINV_OUT_PHI;    /* for the tip deflection */
+    s.outputs |= FLEXINV_OUT_PHI; /* for the tip deflection */
     flexinv_ctx *ctx = NULL;
     int st = flexinv_create(&ctx, &mdl, &s, ci);
     if (st == FLEXINV_OK) {
@@ -453,8 +453,8 @@ static double sym3_min_eig(const double *A)
 {
     const double p1 = A[3] * A[3] + A[6] * A[6] + A[7] * A[7];
     const double q = (A[0] + A[4] + A[8]) / 3.0;
-    const double p2 = (A[0] - q) * (A[0] - q) + (A[4] - q) * (A[4] - q) + (A[8] - q) * (A[8] - q) +
-                      2.0 * p1;
+    const double p2 =
+        (A[0] - q) * (A[0] - q) + (A[4] - q) * (A[4] - q) + (A[8] - q) * (A[8] - q) + 2.0 * p1;
     const double p = sqrt(p2 / 6.0);
     if (p == 0.0) {
         return q;
@@ -555,8 +555,8 @@ static int deriv(const body *bd, const double *y, double *dy)
     dy[S_E + 1] = 0.5 * (e[0] * w[0] + e[2] * w[2] - e[3] * w[1]);
     dy[S_E + 2] = 0.5 * (e[0] * w[1] + e[3] * w[0] - e[1] * w[2]);
     dy[S_E + 3] = 0.5 * (e[0] * w[2] + e[1] * w[1] - e[2] * w[0]);
-    memcpy(dy + S_V, F, 6 * sizeof(double));                  /* v', w' */
-    memcpy(dy + S_Q, qd, sizeof(double) * (size_t)m);         /* q' */
+    memcpy(dy + S_V, F, 6 * sizeof(double));                 /* v', w' */
+    memcpy(dy + S_Q, qd, sizeof(double) * (size_t)m);        /* q' */
     memcpy(dy + S_Q + m, F + 6, sizeof(double) * (size_t)m); /* qdot' */
     return 0;
 }
@@ -627,15 +627,12 @@ typedef struct run_stats {
     double dp, dL, dE; /* max relative drifts over the run */
 } run_stats;
 
-static double norm3(const double a[3])
-{
-    return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-}
+static double norm3(const double a[3]) { return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
 
 /* Integrate from y0 over [0, T] in nsteps; optionally record the tip
  * deflection (body frame) at nrec + 1 equally spaced times. */
-static int simulate(const body *bd, const double *y0, double T, int nsteps, run_stats *st,
-                    int nrec, double *tip)
+static int simulate(const body *bd, const double *y0, double T, int nsteps, run_stats *st, int nrec,
+                    double *tip)
 {
     const int ns = 13 + 2 * bd->m;
     double y[13 + 2 * MMAX], p0[3], L0[3], E0;
@@ -842,8 +839,8 @@ int main(int argc, char **argv)
                sym3_min_eig(b2.I7), sym3_min_eig(J2), sym3_min_eig(J1));
     }
     printf("\ntip deflection in the body frame (mean of the end face), %d steps:\n", nfine);
-    printf("%7s %29s   %29s %10s\n", "t [s]", "second order (ux, uy, uz)", "first order (I9 dropped)",
-           "|diff|");
+    printf("%7s %29s   %29s %10s\n", "t [s]", "second order (ux, uy, uz)",
+           "first order (I9 dropped)", "|diff|");
     for (int r = 0; r <= nrec; r++) {
         double d[3] = {tip2[3 * r] - tip1[3 * r], tip2[3 * r + 1] - tip1[3 * r + 1],
                        tip2[3 * r + 2] - tip1[3 * r + 2]};

@@ -202,7 +202,11 @@ typedef enum flexinv_level {
  * - Solids with consistent mass M = M_s kron I3 and isoparametric elements:
  *   these equal the continuum integrals over the FE displacement field
  *   exactly (rho int a b^T dV = sum_ab M_s[a,b] a_a b_b^T for position and mode
- *   fields alike), as far as M_s itself is integrated exactly.
+ *   fields alike), as far as M_s itself is integrated exactly. A layout with
+ *   fewer translations (planar, a rod) is the 3D body whose motion is
+ *   restricted to them: I8 uses all three offset components (M_s applied to
+ *   them at create), as the ADAMS sums do; GENERAL instead gives the
+ *   velocity components absent from the layout no kinetic energy.
  * - Lumped masses (nodal masses m_p and nodal rotary inertias J_p): the node
  *   sums of the ADAMS table; J_p enters I4, I6, I7 (the core products), not I5,
  *   I8, I9 (the frame rotation of J_p, MBDyn's I10/I11 terms, is not part of

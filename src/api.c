@@ -43,6 +43,8 @@ static void ctx_free_all(flexinv_ctx *ctx)
     flexinv_i_free(mem, ctx->basis);
     flexinv_i_free(mem, ctx->MRh_i);
     flexinv_i_free(mem, ctx->MRh_i_lo);
+    flexinv_i_free(mem, ctx->WX_i);
+    flexinv_i_free(mem, ctx->WX_i_lo);
     flexinv_i_free(mem, ctx->res_block);
 }
 

@@ -42,6 +42,15 @@
  * boundary node sits at the origin; tests/test_higher.c shows the difference
  * on a clamped face.
  *
+ * Layouts without all three translations. Under the definition above
+ * (GENERAL), velocity components without a dof carry no kinetic energy.
+ * With M = M_s kron I the ADAMS sums of the 3D body (absent mode components
+ * zero, offsets 3D) are available instead and are what KRONECKER returns:
+ * I5 and I9 need only the mode components, which are the same, but I8 needs
+ * M_s applied to all three offset components, W_X = M_s X, formed at create
+ * from M's first translation component (I8_j = D_j^T - tr(D_j) I3,
+ * D_j[a][b] = sum_t W_X[t][a] phi_tj[b]).
+ *
  * Evaluation. KRONECKER (M = M_s kron I3 on the translations, no coupling to
  * the rotations): with W = M_II Phi (formed for M_ff), the 3 x 3 blocks
  * C_jk[a][b] = sum_t phi_tj[a] W_tk[b] give I9_jk = C_jk^T - tr(C_jk) I3 and
@@ -60,7 +69,9 @@
  * field (the rows of M_of); for KRONECKER both agree, for a general M the
  * congruence block (nodal translations only) differs at O(h^2).
  *
- * Workspace: none at levels below SECOND; GENERAL at SECOND 9 n_i doubles.
+ * Workspace: at compute none, except 9 n_i doubles for GENERAL at SECOND; at
+ * create, only for layouts missing a translation or a rotation column of R,
+ * 3 N x (at most 6) doubles for the products with M.
  */
 #include "internal.h"
 
@@ -114,10 +125,9 @@ static void not_kron(flexinv_ctx *ctx, flexinv_int i, flexinv_int j, double v, c
     const int d = ctx->ndpn;
     ctx->mass_kron = 0;
     snprintf(ctx->mass_note, sizeof ctx->mass_note,
-             "M(%lld,%lld) = %.3g (%s node %lld, %s node %lld) %s", (long long)i, (long long)j,
-             v, flexinv_component_name(ctx->comp[i % d], 0),
-             (long long)(i / d), flexinv_component_name(ctx->comp[j % d], 0), (long long)(j / d),
-             why);
+             "M(%lld,%lld) = %.3g (%s node %lld, %s node %lld) %s", (long long)i, (long long)j, v,
+             flexinv_component_name(ctx->comp[i % d], 0), (long long)(i / d),
+             flexinv_component_name(ctx->comp[j % d], 0), (long long)(j / d), why);
 }
 
 /* M = M_s kron I3 on the translations: every translation block M_pq is a
@@ -180,16 +190,23 @@ static void detect_kron(flexinv_ctx *ctx, const flexinv_i_csc *Mf)
     }
 }
 
-flexinv_status flexinv_i_higher_setup(flexinv_ctx *ctx, const flexinv_i_csc *Mf,
-                                      flexinv_info *info)
+flexinv_status flexinv_i_higher_setup(flexinv_ctx *ctx, const flexinv_i_csc *Mf, flexinv_info *info)
 {
     detect_kron(ctx, Mf);
+    const int d = ctx->ndpn;
+    int ntrans = 0, s0 = -1;
+    for (int c = 0; c < 3; c++) {
+        if (ctx->slot[c] >= 0) {
+            ntrans++;
+            s0 = s0 < 0 ? ctx->slot[c] : s0;
+        }
+    }
     /* (M R_rot,a)(I, :) is a column of ctx->MR_i whenever the rotation about
      * axis a is a rigid component. Otherwise (planar layouts, a rod) R_rot,a
      * has no rotation-dof rows and equals Rhat_a = e_a x s at the
      * translations present; it is formed here only if it is not identically
      * zero (e.g. a planar model with out-of-plane coordinates), so the
-     * usual models pay nothing. */
+     * usual models pay nothing. It serves the GENERAL definition. */
     int need[3], k = 0;
     for (int a = 0; a < 3; a++) {
         const int c1 = (a + 1) % 3, c2 = (a + 2) % 3;
@@ -202,51 +219,87 @@ flexinv_status flexinv_i_higher_setup(flexinv_ctx *ctx, const flexinv_i_csc *Mf,
         for (flexinv_int j = 0; j < ctx->r; j++) {
             need[a] = need[a] && ctx->rigid[j] != 3 + a;
         }
-        ctx->rot_src[a] = need[a] ? 1 : 0;
+        ctx->rot_src[a] = need[a];
         k += need[a];
     }
-    if (k == 0 || ctx->n_i == 0) {
+    /* With M = M_s kron I but a translation absent, the ADAMS I8 (3D offsets,
+     * absent mode components zero) needs M_s applied to all three offset
+     * components, which M R does not contain: W_X = M_s X, read off M at
+     * the first translation component s0 (M_s(p, q) = M(p d + s0, q d + s0)). */
+    const int wx = ctx->mass_kron && ntrans > 0 && ntrans < 3;
+    /* Product columns: Rhat_a where needed, then the offset components a
+     * that are not zero at every node (col[] maps 0..5 to them, or -1). */
+    int col[6], ncol = 0;
+    for (int a = 0; a < 3; a++) {
+        col[a] = need[a] ? ncol++ : -1;
+    }
+    for (int a = 0; a < 3; a++) {
+        int nonzero = 0;
+        for (flexinv_int node = 0; wx && node < ctx->n_nodes && !nonzero; node++) {
+            nonzero = ctx->coords[3 * node + a] != ctx->origin[a];
+        }
+        col[3 + a] = nonzero ? ncol++ : -1;
+    }
+    if ((k == 0 && !wx) || ctx->n_i == 0) {
         return FLEXINV_OK;
     }
-    const flexinv_int N = ctx->n;
-    ctx->MRh_i = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, 3);
-    ctx->MRh_i_lo = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, 3);
-    double *Rh = flexinv_i_alloc_mat(&ctx->mem, N, 3);
-    double *W = flexinv_i_alloc_mat(&ctx->mem, N, 3);
-    double *Wlo = flexinv_i_alloc_mat(&ctx->mem, N, 3);
+    const flexinv_int N = ctx->n, nt = ctx->n_i / d;
+    const flexinv_int nc = ncol > 0 ? ncol : 1;
+    double *V = flexinv_i_alloc_mat(&ctx->mem, N, nc);
+    double *W = flexinv_i_alloc_mat(&ctx->mem, N, nc);
+    double *Wlo = flexinv_i_alloc_mat(&ctx->mem, N, nc);
     flexinv_status st = FLEXINV_OK;
-    if (!ctx->MRh_i || !ctx->MRh_i_lo || !Rh || !W || !Wlo) {
+    if (k) {
+        ctx->MRh_i = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, 3);
+        ctx->MRh_i_lo = flexinv_i_alloc_mat(&ctx->mem, ctx->n_i, 3);
+    }
+    if (wx) {
+        ctx->WX_i = flexinv_i_alloc_mat(&ctx->mem, nt, 3);
+        ctx->WX_i_lo = flexinv_i_alloc_mat(&ctx->mem, nt, 3);
+    }
+    if (!V || !W || !Wlo || (k && (!ctx->MRh_i || !ctx->MRh_i_lo)) ||
+        (wx && (!ctx->WX_i || !ctx->WX_i_lo))) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for M R (higher-order invariants)");
         goto done;
     }
-    memset(Rh, 0, sizeof(double) * 3 * (size_t)N);
-    memset(ctx->MRh_i, 0, sizeof(double) * 3 * (size_t)ctx->n_i);
-    memset(ctx->MRh_i_lo, 0, sizeof(double) * 3 * (size_t)ctx->n_i);
+    /* Rhat_a, and offset component a at the dofs of component s0. */
+    memset(V, 0, sizeof(double) * (size_t)nc * (size_t)N);
     for (flexinv_int node = 0; node < ctx->n_nodes; node++) {
-        double s[3];
-        for (int x = 0; x < 3; x++) {
-            s[x] = ctx->coords[3 * node + x] - ctx->origin[x];
+        double x[3];
+        for (int c = 0; c < 3; c++) {
+            x[c] = ctx->coords[3 * node + c] - ctx->origin[c];
         }
         for (int a = 0; a < 3; a++) {
             /* (e_a x s)_c is s_{a+2} at c = a+1 and -s_{a+1} at c = a+2. */
             const int c1 = (a + 1) % 3, c2 = (a + 2) % 3;
-            if (ctx->slot[c1] >= 0) {
-                Rh[node * ctx->ndpn + ctx->slot[c1] + a * N] = -s[c2];
+            if (col[a] >= 0 && ctx->slot[c1] >= 0) {
+                V[node * d + ctx->slot[c1] + col[a] * N] = -x[c2];
             }
-            if (ctx->slot[c2] >= 0) {
-                Rh[node * ctx->ndpn + ctx->slot[c2] + a * N] = s[c1];
+            if (col[a] >= 0 && ctx->slot[c2] >= 0) {
+                V[node * d + ctx->slot[c2] + col[a] * N] = x[c1];
+            }
+            if (col[3 + a] >= 0) {
+                V[node * d + s0 + col[3 + a] * N] = x[a];
             }
         }
     }
-    flexinv_i_matvec_dd(Mf, Rh, 3, W, Wlo);
+    if (ncol > 0) {
+        flexinv_i_matvec_dd(Mf, V, ncol, W, Wlo);
+    }
     for (int a = 0; a < 3; a++) {
-        for (flexinv_int i = 0; i < ctx->n_i && need[a]; i++) {
-            ctx->MRh_i[i + a * ctx->n_i] = W[ctx->interior[i] + a * N];
-            ctx->MRh_i_lo[i + a * ctx->n_i] = Wlo[ctx->interior[i] + a * N];
+        const flexinv_int cr = col[a], cx = col[3 + a];
+        for (flexinv_int i = 0; i < ctx->n_i && k; i++) {
+            ctx->MRh_i[i + a * ctx->n_i] = cr >= 0 ? W[ctx->interior[i] + cr * N] : 0.0;
+            ctx->MRh_i_lo[i + a * ctx->n_i] = cr >= 0 ? Wlo[ctx->interior[i] + cr * N] : 0.0;
+        }
+        for (flexinv_int t = 0; t < nt && wx; t++) {
+            const flexinv_int row = ctx->interior[t * d] - ctx->interior[t * d] % d + s0;
+            ctx->WX_i[t + a * nt] = cx >= 0 ? W[row + cx * N] : 0.0;
+            ctx->WX_i_lo[t + a * nt] = cx >= 0 ? Wlo[row + cx * N] : 0.0;
         }
     }
 done:
-    flexinv_i_free(&ctx->mem, Rh);
+    flexinv_i_free(&ctx->mem, V);
     flexinv_i_free(&ctx->mem, W);
     flexinv_i_free(&ctx->mem, Wlo);
     return st;
@@ -293,8 +346,8 @@ static void cross_sum(const nodal *g, const double *x, const double *whi, const 
         const int c1 = g->sl[(c + 1) % 3], c2 = g->sl[(c + 2) % 3];
         flexinv_i_dd acc = {0.0, 0.0};
         if (c1 >= 0 && c2 >= 0) {
-            flexinv_i_dd_acc(&acc, g->nt, g->d, 1.0, x + c1, whi + c2, wlo + c2);
-            flexinv_i_dd_acc(&acc, g->nt, g->d, -1.0, x + c2, whi + c1, wlo + c1);
+            flexinv_i_dd_acc(&acc, g->nt, 1.0, x + c1, g->d, whi + c2, wlo + c2, g->d);
+            flexinv_i_dd_acc(&acc, g->nt, -1.0, x + c2, g->d, whi + c1, wlo + c1, g->d);
         }
         out[c] = flexinv_i_dd_value(&acc);
     }
@@ -306,7 +359,8 @@ static double comp_dot(const nodal *g, int a, int b, const double *x, const doub
 {
     flexinv_i_dd acc = {0.0, 0.0};
     if (g->sl[a] >= 0 && g->sl[b] >= 0) {
-        flexinv_i_dd_acc(&acc, g->nt, g->d, 1.0, x + g->sl[a], whi + g->sl[b], wlo + g->sl[b]);
+        flexinv_i_dd_acc(&acc, g->nt, 1.0, x + g->sl[a], g->d, whi + g->sl[b], wlo + g->sl[b],
+                         g->d);
     }
     return flexinv_i_dd_value(&acc);
 }
@@ -361,7 +415,29 @@ flexinv_status flexinv_i_higher(flexinv_ctx *ctx, const flexinv_i_modes *md, int
             }
         }
     }
-    if (I8 && m > 0) { /* m > 0 implies n > 0 */
+    if (I8 && m > 0 && structure == FLEXINV_MASS_KRONECKER && ctx->WX_i) {
+        /* A translation absent: I8_j = D_j^T - tr(D_j) I3 with
+         * D_j[a][b] = sum_t (M_s X)_t[a] phi_tj[b] (REFERENCE.md 3.3). */
+        for (flexinv_int j = 0; j < m; j++) {
+            double D[9];
+            for (int a = 0; a < 3; a++) {
+                for (int b = 0; b < 3; b++) {
+                    flexinv_i_dd acc = {0.0, 0.0};
+                    if (g.sl[b] >= 0) {
+                        flexinv_i_dd_acc(&acc, g.nt, 1.0, X + j * n + g.sl[b], g.d,
+                                         ctx->WX_i + a * g.nt, ctx->WX_i_lo + a * g.nt, 1);
+                    }
+                    D[a + 3 * b] = flexinv_i_dd_value(&acc);
+                }
+            }
+            const double tr = D[0] + D[4] + D[8];
+            for (int a = 0; a < 3; a++) {
+                for (int c = 0; c < 3; c++) {
+                    I8[a + 3 * c + 9 * j] = D[c + 3 * a] - (a == c ? tr : 0.0);
+                }
+            }
+        }
+    } else if (I8 && m > 0) { /* m > 0 implies n > 0 */
         for (int a = 0; a < 3; a++) {
             const double *rh, *rl;
             rot_column(ctx, a, &rh, &rl);
@@ -485,8 +561,8 @@ double flexinv_convention_sign(int invariant, int convention)
 flexinv_status flexinv_convert_sign(int invariant, int from, int to, flexinv_int count,
                                     const double *in, double *out)
 {
-    const double f = flexinv_convention_sign(invariant, from) *
-                     flexinv_convention_sign(invariant, to);
+    const double f =
+        flexinv_convention_sign(invariant, from) * flexinv_convention_sign(invariant, to);
     if (f == 0.0) {
         return FLEXINV_E_SETTINGS;
     }

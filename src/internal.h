@@ -105,10 +105,10 @@ FLEXINV_HIDDEN void flexinv_i_dot_dd2(flexinv_int n, const double *x, const doub
 typedef struct flexinv_i_dd {
     double s, t;
 } flexinv_i_dd;
-/* acc += sign * sum_{i<n} x[i inc] (yhi + ylo)[i inc], sign = +1 or -1 (exact). */
-FLEXINV_HIDDEN void flexinv_i_dd_acc(flexinv_i_dd *acc, flexinv_int n, flexinv_int inc,
-                                     double sign, const double *x, const double *yhi,
-                                     const double *ylo);
+/* acc += sign * sum_{i<n} x[i incx] (yhi + ylo)[i incy], sign = +1 or -1 (exact). */
+FLEXINV_HIDDEN void flexinv_i_dd_acc(flexinv_i_dd *acc, flexinv_int n, double sign,
+                                     const double *x, flexinv_int incx, const double *yhi,
+                                     const double *ylo, flexinv_int incy);
 /* The accumulated value rounded to double. */
 FLEXINV_HIDDEN double flexinv_i_dd_value(const flexinv_i_dd *acc);
 
@@ -156,6 +156,9 @@ struct flexinv_ctx {
                                  translational part of the rotation columns of R,
                                  (e_a x s_p) at the translations of node p, 0 elsewhere */
     int rot_src[3];           /* MRh_i holds column a (the rotation about a is not in R) */
+    double *WX_i, *WX_i_lo;   /* (M_s X)(interior nodes, :), n_t x 3 (column a: offsets
+                                 x_a - o_a), double-double; only for M_s kron I with a
+                                 translation absent from the layout */
     int mass_kron;            /* M = M_s kron I3 on the translations, no coupling to rotations */
     char mass_note[160];      /* why not, naming the first offending entry */
 };

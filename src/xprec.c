@@ -113,18 +113,18 @@ HOT void flexinv_i_dot_dd2(flexinv_int n, const double *x, const double *yhi, co
     two_sum(s, t, hi, lo);
 }
 
-void flexinv_i_dd_acc(flexinv_i_dd *acc, flexinv_int n, flexinv_int inc, double sign,
-                      const double *x, const double *yhi, const double *ylo)
+void flexinv_i_dd_acc(flexinv_i_dd *acc, flexinv_int n, double sign, const double *x,
+                      flexinv_int incx, const double *yhi, const double *ylo, flexinv_int incy)
 {
     /* Dot2 as in flexinv_i_dot_dd, continued from the accumulator; the sign
      * multiplies x exactly. */
     double s = acc->s, t = acc->t;
     for (flexinv_int i = 0; i < n; i++) {
-        const double xi = sign * x[i * inc];
+        const double xi = sign * x[i * incx];
         double h, r, q;
-        two_prod(xi, yhi[i * inc], &h, &r);
+        two_prod(xi, yhi[i * incy], &h, &r);
         two_sum(s, h, &s, &q);
-        t += q + r + xi * ylo[i * inc];
+        t += q + r + xi * ylo[i * incy];
     }
     acc->s = s;
     acc->t = t;

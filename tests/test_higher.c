@@ -45,6 +45,7 @@
 #include "bodies_model.h"
 #include "flexinv.h"
 #include "harness.h"
+#include "rod_model.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -54,8 +55,21 @@ static const double TOL = 1e-12;
 
 /* ---- measured maxima ----------------------------------------------------- */
 enum {
-    E_QUAD_DIST, E_QUAD_BOX, E_RECIPE, E_ZERO_CORE, E_LUMPED, E_LUMPED6, E_IDENT, E_ROTATE,
-    E_JQ_SOLID, E_JQ_LUMPED6, E_JQ_BEAM, E_RIGROT, E_GENERAL, E_MIN_I8_INTERIOR, E_COUNT_
+    E_QUAD_DIST,
+    E_QUAD_BOX,
+    E_RECIPE,
+    E_ZERO_CORE,
+    E_LUMPED,
+    E_LUMPED6,
+    E_IDENT,
+    E_ROTATE,
+    E_JQ_SOLID,
+    E_JQ_LUMPED6,
+    E_JQ_BEAM,
+    E_RIGROT,
+    E_GENERAL,
+    E_MIN_I8_INTERIOR,
+    E_COUNT_
 };
 static const char *const err_name[E_COUNT_] = {
     "1 distorted hexes: library vs 2x2x2 quadrature",
@@ -216,7 +230,8 @@ static void inv_rotary(inv9 *v, const double *J, const double *psi)
             v->I4[a + 3 * j] += Jp[a];
         }
         for (int k = 0; k < m; k++) {
-            v->I6[k + m * j] += psi[3 * k] * Jp[0] + psi[3 * k + 1] * Jp[1] + psi[3 * k + 2] * Jp[2];
+            v->I6[k + m * j] +=
+                psi[3 * k] * Jp[0] + psi[3 * k + 1] * Jp[1] + psi[3 * k + 2] * Jp[2];
         }
     }
 }
@@ -294,8 +309,7 @@ static flexinv_ctx *run_job(const job *jb, const flexinv_settings *s, const char
     if (st == FLEXINV_OK) {
         st = flexinv_compute(ctx, &info);
     }
-    CHECK(st == FLEXINV_OK, "%s: status %d (%s): %s", what, st, flexinv_strerror(st),
-          info.message);
+    CHECK(st == FLEXINV_OK, "%s: status %d (%s): %s", what, st, flexinv_strerror(st), info.message);
     if (st != FLEXINV_OK) {
         flexinv_destroy(ctx);
         return NULL;
@@ -344,8 +358,8 @@ static const double W3[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
 /* Element-by-element quadrature of the nine invariants: at each Gauss point
  * the position x(xi) = sum_a N_a x_a and the mode fields
  * u_j(xi) = sum_a N_a phi_aj, weight rho det J w. */
-static void hex_quadrature(int nx, int ny, int nz, const double *xyz, double rho,
-                           const double o[3], const double *U, int m, int ng, inv9 *v)
+static void hex_quadrature(int nx, int ny, int nz, const double *xyz, double rho, const double o[3],
+                           const double *U, int m, int ng, inv9 *v)
 {
     memset(v, 0, sizeof *v);
     v->m = m;
@@ -641,9 +655,9 @@ static void test_solid(int distort)
             const flexinv_result *rg = flexinv_get_result(cg);
             CHECK(rg->mass_structure == FLEXINV_MASS_GENERAL, "general: structure %d",
                   rg->mass_structure);
-            double eg = fmax(rel_diff(rg->I5, res->I5, 3 * HM * HM),
-                             fmax(rel_diff(rg->I8, res->I8, 9 * HM),
-                                  rel_diff(rg->I9, res->I9, 9 * HM * HM)));
+            double eg = fmax(
+                rel_diff(rg->I5, res->I5, 3 * HM * HM),
+                fmax(rel_diff(rg->I8, res->I8, 9 * HM), rel_diff(rg->I9, res->I9, 9 * HM * HM)));
             note_max(E_GENERAL, eg);
             CHECK(eg <= TOL, "general vs Kronecker: %.3g", eg);
         }
@@ -651,6 +665,127 @@ static void test_solid(int distort)
     }
     flexinv_destroy(ctx);
     bm_body_free(&b);
+}
+
+/* A planar layout "ux,uy" cut from the 3D mesh (uz held): R has tx, ty, rz
+ * only, but the nodes lie off the plane z = 0, so the translational parts
+ * of the rotations about x and y are not zero and I8 needs their products
+ * with M, formed at create (higher.c). Reference: the recipe on the 3D M_s
+ * with u_z = 0. */
+static void test_planar(void)
+{
+    double xyz[3 * HN];
+    hex_coords(HX, HY, HZ, 1, xyz);
+    bm_body b;
+    CHECK(bm_hex(HX, HY, HZ, xyz, 1000.0, 0.3, RHO, &b) == 0, "planar: builder failed");
+    if (!b.K) {
+        return;
+    }
+    bm_body p = b; /* a view with two dofs per node */
+    p.ndpn = 2;
+    p.N = 2 * HN;
+    p.K = (double *)malloc(sizeof(double) * (size_t)(p.N * p.N));
+    p.M = (double *)malloc(sizeof(double) * (size_t)(p.N * p.N));
+    if (!p.K || !p.M) {
+        CHECK(0, "no memory");
+        free(p.K), free(p.M);
+        bm_body_free(&b);
+        return;
+    }
+    for (int j = 0; j < p.N; j++) {
+        for (int i = 0; i < p.N; i++) {
+            const size_t g = (size_t)(3 * (i / 2) + i % 2) + (size_t)b.N * (3 * (j / 2) + j % 2);
+            p.K[i + (size_t)p.N * j] = b.K[g];
+            p.M[i + (size_t)p.N * j] = b.M[g];
+        }
+    }
+    flexinv_int bnd[32];
+    const int nb = face_nodes(bnd);
+    unsigned char isb[HN] = {0};
+    for (int i = 0; i < nb; i++) {
+        isb[bnd[i]] = 1;
+    }
+    job jb = {&p, "ux,uy", NULL, NULL, nb, bnd, NULL, NULL, 0};
+    flexinv_settings s;
+    settings_all(&s, HM);
+    flexinv_ctx *ctx = run_job(&jb, &s, "planar");
+    if (ctx) {
+        const flexinv_result *res = flexinv_get_result(ctx);
+        CHECK(res->n_rigid == 3 && res->mass_structure == FLEXINV_MASS_KRONECKER,
+              "planar: r = %lld, structure %d", (long long)res->n_rigid, res->mass_structure);
+        double U[3 * HM * HN];
+        full_modes(res, &p, U, NULL); /* uz stays zero */
+        inv9 pr;
+        product_recipe(&b, isb, xyz, U, HM, 0, &pr);
+        double e = diff_higher(res, &pr);
+        note_max(E_RECIPE, e);
+        CHECK(e <= TOL, "planar: library vs product recipe: %.3g", e);
+        CHECK(max_abs(pr.I8, 9 * HM) > 0.0 && fabs(pr.I8[0]) + fabs(pr.I8[3]) > 0.0,
+              "planar: the off-plane part of I8 is zero, the test lost its point");
+        /* GENERAL keeps the discrete definition: the velocity omega x phi
+         * out of the plane has no dof, so I8_j e_x = I8_j e_y = 0, while the
+         * column e_z (in-plane velocities only) is the same. */
+        flexinv_settings sg = s;
+        sg.mass_structure = FLEXINV_MASS_GENERAL;
+        flexinv_ctx *cg = run_job(&jb, &sg, "planar, general");
+        if (cg) {
+            const double *g8 = flexinv_get_result(cg)->I8;
+            double ez = 0.0, exy = 0.0, sc = max_abs(res->I8, 9 * HM);
+            for (int j = 0; j < HM; j++) {
+                for (int a = 0; a < 3; a++) {
+                    ez = fmax(ez, fabs(g8[a + 6 + 9 * j] - res->I8[a + 6 + 9 * j]) / sc);
+                    exy = fmax(exy, fmax(fabs(g8[a + 9 * j]), fabs(g8[a + 3 + 9 * j])) / sc);
+                }
+            }
+            note_max(E_GENERAL, ez);
+            CHECK(ez <= TOL && exy == 0.0, "planar, general: I8 column z %.3g, columns x, y %.3g",
+                  ez, exy);
+        }
+        flexinv_destroy(cg);
+    }
+    flexinv_destroy(ctx);
+    free(p.K), free(p.M);
+    bm_body_free(&b);
+}
+
+/* The paper's rod (layout "ux", consistent and lumped): every mode is axial,
+ * so I5 = 0, I9_jk = -M_ff[j,k] (e_y e_y^T + e_z e_z^T) and
+ * I8_j = -(x^T M phi_j) (e_y e_y^T + e_z e_z^T), x the node offsets. */
+static void test_rod(void)
+{
+    enum { NE = 12, NR = NE + 1, MR = 4 };
+    for (int lumped = 0; lumped < 2; lumped++) {
+        double K[NR * NR], M[NR * NR], xyz[3 * NR];
+        rod_model(NE, 1.0, 1.0, 1.0, lumped, K, M, xyz);
+        bm_body b = {NR, 1, NR, xyz, K, M};
+        job jb = {&b, "ux", NULL, NULL, 0, NULL, NULL, NULL, 0};
+        flexinv_settings s;
+        settings_all(&s, MR);
+        flexinv_ctx *ctx = run_job(&jb, &s, "rod");
+        if (!ctx) {
+            continue;
+        }
+        const flexinv_result *r = flexinv_get_result(ctx);
+        double w5[3 * MR * MR] = {0}, w8[9 * MR] = {0}, w9[9 * MR * MR] = {0};
+        for (int j = 0; j < MR; j++) {
+            double xm = 0.0; /* x^T M phi_j, phi_j zero at node 0 */
+            for (int p = 0; p < NR; p++) {
+                for (int q = 1; q < NR; q++) {
+                    xm += xyz[3 * p] * M[p + NR * q] * r->Phi[(q - 1) + r->n_interior * j];
+                }
+            }
+            w8[4 + 9 * j] = w8[8 + 9 * j] = -xm;
+            for (int k = 0; k < MR; k++) {
+                w9[4 + 9 * (k + MR * j)] = w9[8 + 9 * (k + MR * j)] = -r->M_ff[j + MR * k];
+            }
+        }
+        double e = fmax(rel_diff(r->I5, w5, 3 * MR * MR),
+                        fmax(rel_diff(r->I8, w8, 9 * MR), rel_diff(r->I9, w9, 9 * MR * MR)));
+        note_max(lumped ? E_LUMPED : E_RECIPE, e);
+        CHECK(e <= TOL, "rod (%s): %.3g", lumped ? "lumped" : "consistent", e);
+        CHECK(r->mass_structure == FLEXINV_MASS_KRONECKER, "rod: structure %d", r->mass_structure);
+        flexinv_destroy(ctx);
+    }
 }
 
 /* ---- 2. lumped masses ------------------------------------------------------ */
@@ -765,7 +900,8 @@ static void test_lumped_six(void)
     }
     const int N = b.N, n = b.n_nodes;
     double *Ml = (double *)malloc(sizeof(double) * (size_t)N * N);
-    double *mp = (double *)malloc(sizeof(double) * n), *Jp = (double *)malloc(sizeof(double) * 9 * n);
+    double *mp = (double *)malloc(sizeof(double) * n),
+           *Jp = (double *)malloc(sizeof(double) * 9 * n);
     double *U = (double *)malloc(sizeof(double) * 3 * HM * n);
     double *P = (double *)malloc(sizeof(double) * 3 * HM * n);
     if (!Ml || !mp || !Jp || !U || !P) {
@@ -841,7 +977,8 @@ static void test_rotated_mesh(void)
     rotation_matrix(axis, 0.9, Q);
     for (int p = 0; p < HN; p++) {
         for (int a = 0; a < 3; a++) {
-            xr[3 * p + a] = Q[a] * xyz[3 * p] + Q[a + 3] * xyz[3 * p + 1] + Q[a + 6] * xyz[3 * p + 2];
+            xr[3 * p + a] =
+                Q[a] * xyz[3 * p] + Q[a + 3] * xyz[3 * p + 1] + Q[a + 6] * xyz[3 * p + 2];
         }
     }
     bm_body b, br;
@@ -997,8 +1134,8 @@ static double check_deformed(const job *jb, const flexinv_result *res, const dou
     if (res->mass_structure == FLEXINV_MASS_KRONECKER) {
         e = fmax(e, rel_diff(Sd, Sw, 9));
     } else {
-        printf("   %s: congruence trans-rot block vs (I2 + I3 q)~: %.3e (not an invariant)\n",
-               what, rel_diff(Sd, Sw, 9));
+        printf("   %s: congruence trans-rot block vs (I2 + I3 q)~: %.3e (not an invariant)\n", what,
+               rel_diff(Sd, Sw, 9));
     }
     /* The second-order term must matter at this amplitude, or the check
      * says nothing about I9. */
@@ -1179,7 +1316,8 @@ static void rigid_rotation_case(const bm_body *b, const char *layout, const doub
                 for (int j = 0; j < 2; j++) {
                     for (int a = 0; a < 3; a++) {
                         for (int c = 0; c < 3; c++) {
-                            Jq[a + 3 * c] -= (res->I8[a + 3 * c + 9 * j] + res->I8[c + 3 * a + 9 * j]) * q[j];
+                            Jq[a + 3 * c] -=
+                                (res->I8[a + 3 * c + 9 * j] + res->I8[c + 3 * a + 9 * j]) * q[j];
                             for (int k = 0; k < 2; k++) {
                                 Jq[a + 3 * c] -= res->I9[a + 3 * c + 9 * (k + 2 * j)] * q[j] * q[k];
                             }
@@ -1276,7 +1414,8 @@ static double beam_error(int nel, double *skew_defect)
             const double xa = b.xyz[3 * na], l = b.xyz[3 * nb] - xa;
             for (int g = 0; g < 4; g++) {
                 const double xi = 0.5 * (1.0 + g4[g]);
-                const double H1 = 1 - 3 * xi * xi + 2 * xi * xi * xi, H2 = xi - 2 * xi * xi + xi * xi * xi,
+                const double H1 = 1 - 3 * xi * xi + 2 * xi * xi * xi,
+                             H2 = xi - 2 * xi * xi + xi * xi * xi,
                              H3 = 3 * xi * xi - 2 * xi * xi * xi, H4 = -xi * xi + xi * xi * xi;
                 double u[3 * MAXM];
                 for (int j = 0; j < m; j++) {
@@ -1526,8 +1665,8 @@ static void test_levels(void)
     const struct {
         int level, ms;
         const char *field;
-    } bad[4] = {{3, 0, "level"}, {-2, 0, "level"}, {0, 3, "mass_structure"},
-                {0, -1, "mass_structure"}};
+    } bad[4] = {
+        {3, 0, "level"}, {-2, 0, "level"}, {0, 3, "mass_structure"}, {0, -1, "mass_structure"}};
     for (int i = 0; i < 4; i++) {
         flexinv_settings t;
         flexinv_settings_default(&t);
@@ -1549,6 +1688,109 @@ static void test_levels(void)
     CHECK(strcmp(flexinv_strerror(FLEXINV_E_NOT_KRONECKER), "unknown status") != 0 &&
               strcmp(flexinv_strerror(FLEXINV_STATUS_COUNT_), "unknown status") == 0,
           "strerror of the new status");
+    bm_body_free(&b);
+}
+
+/* ---- allocation failures on the higher-order paths ----------------------- */
+
+typedef struct failing {
+    long calls, fail_at, live;
+} failing;
+
+static void *fail_alloc(void *user, size_t size)
+{
+    failing *f = (failing *)user;
+    if (++f->calls == f->fail_at) {
+        return NULL;
+    }
+    void *p = malloc(size);
+    f->live += p != NULL;
+    return p;
+}
+
+static void fail_free(void *user, void *ptr)
+{
+    failing *f = (failing *)user;
+    f->live -= ptr != NULL;
+    free(ptr);
+}
+
+/* Fail the k-th allocation of create + compute for every k: the status is
+ * FLEXINV_E_NOMEM (or OK once k is past the last allocation) and nothing
+ * leaks. Level SECOND on the consistent chain (the GENERAL workspace at
+ * compute) and on a planar solid (the W_X and Rhat products at create). */
+static void alloc_case(const job *jb, int structure, const char *what)
+{
+    int finished = 0;
+    for (long k = 1; k < 400 && !finished; k++) {
+        failing f = {0, k, 0};
+        flexinv_settings s;
+        settings_all(&s, 3);
+        s.mass_structure = structure;
+        s.allocator.alloc = fail_alloc;
+        s.allocator.free = fail_free;
+        s.allocator.user = &f;
+        flexinv_model mdl;
+        memset(&mdl, 0, sizeof mdl);
+        mdl.n_nodes = jb->b->n_nodes;
+        mdl.coords = jb->b->xyz;
+        mdl.layout = jb->layout;
+        mdl.mass = flexinv_matrix_dense(jb->b->N, jb->M ? jb->M : jb->b->M);
+        mdl.stiffness = flexinv_matrix_dense(jb->b->N, jb->b->K);
+        mdl.n_boundary = jb->nb;
+        mdl.boundary = jb->bnd;
+        flexinv_ctx *ctx = NULL;
+        flexinv_info info;
+        int st = flexinv_create(&ctx, &mdl, &s, &info);
+        if (st == FLEXINV_OK) {
+            st = flexinv_compute(ctx, &info);
+            finished = st == FLEXINV_OK && f.calls < k;
+        }
+        CHECK(st == FLEXINV_OK || st == FLEXINV_E_NOMEM, "%s: failing allocation %ld: status %d",
+              what, k, st);
+        flexinv_destroy(ctx);
+        CHECK(f.live == 0, "%s: failing allocation %ld: %ld blocks leaked", what, k, f.live);
+    }
+    CHECK(finished, "%s: never got past the last allocation", what);
+}
+
+static void test_alloc_failures(void)
+{
+    bm_section sec = chain_section();
+    bm_body b;
+    CHECK(bm_frame(4, chain_joints, 3, chain_members, 2, &sec, &b) == 0, "chain builder");
+    if (b.K) {
+        job jb = {&b, "ux,uy,uz,rx,ry,rz", NULL, NULL, 0, NULL, NULL, NULL, 0};
+        alloc_case(&jb, FLEXINV_MASS_AUTO, "allocation failures, beams (GENERAL)");
+    }
+    bm_body_free(&b);
+    /* A planar solid: W_X and the Rhat products at create, KRONECKER. */
+    double xyz[3 * HN];
+    hex_coords(HX, HY, HZ, 1, xyz);
+    CHECK(bm_hex(HX, HY, HZ, xyz, 1000.0, 0.3, RHO, &b) == 0, "builder");
+    if (b.K) {
+        bm_body p = b;
+        p.ndpn = 2;
+        p.N = 2 * HN;
+        p.K = (double *)malloc(sizeof(double) * (size_t)(p.N * p.N));
+        p.M = (double *)malloc(sizeof(double) * (size_t)(p.N * p.N));
+        for (int j = 0; p.K && p.M && j < p.N; j++) {
+            for (int i = 0; i < p.N; i++) {
+                const size_t g =
+                    (size_t)(3 * (i / 2) + i % 2) + (size_t)b.N * (3 * (j / 2) + j % 2);
+                p.K[i + (size_t)p.N * j] = b.K[g];
+                p.M[i + (size_t)p.N * j] = b.M[g];
+            }
+        }
+        flexinv_int bnd[32];
+        const int nb = face_nodes(bnd);
+        job jb = {&p, "ux,uy", NULL, NULL, nb, bnd, NULL, NULL, 0};
+        if (p.K && p.M) {
+            alloc_case(&jb, FLEXINV_MASS_AUTO, "allocation failures, planar solid");
+            alloc_case(&jb, FLEXINV_MASS_GENERAL, "allocation failures, planar solid, general");
+        }
+        free(p.K), free(p.M);
+    }
     bm_body_free(&b);
 }
 
@@ -1596,6 +1838,8 @@ int main(void)
     printf("-- solids\n");
     test_solid(1);
     test_solid(0);
+    test_planar();
+    test_rod();
     printf("-- lumped masses\n");
     test_lumped_solid();
     test_lumped_six();
@@ -1611,6 +1855,7 @@ int main(void)
     test_structure();
     test_levels();
     test_conventions();
+    test_alloc_failures();
     printf("measured (relative to the largest reference entry of each array):\n");
     for (int k = 0; k < E_COUNT_; k++) {
         if (err_set[k]) {
