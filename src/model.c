@@ -78,7 +78,7 @@ static flexinv_status check_finite(const double *a, size_t n, const char *what, 
  * delta = psd_tol ||M||_1 >= psd_tol ||M||_2 is positive definite exactly
  * when lambda_min(M) > -delta (up to the rounding of the factorization, far
  * below delta for psd_tol >= 1e-13), so one Cholesky decides: dense LAPACK
- * up to DENSE_PSD_MAX dofs, the sparse factorization above. Diagonal
+ * for dense input up to DENSE_PSD_MAX dofs, else the banded or sparse one. Diagonal
  * (lumped) M is checked entry by entry. */
 #define DENSE_PSD_MAX 6000
 
@@ -105,7 +105,10 @@ static flexinv_status check_psd(flexinv_ctx *ctx, const flexinv_i_csc *Mf, flexi
         }
         return FLEXINV_OK;
     }
-    if (n > DENSE_PSD_MAX || !FLEXINV_LAPACK_INT_OK(n)) {
+    /* Sparse input takes the banded or sparse factorization at any size:
+     * a dense Cholesky of a large sparse M would cost more than the
+     * eigensolve (measured: 1.4 s of setup for a 5000-dof rod). */
+    if (!ctx->input_dense || n > DENSE_PSD_MAX || !FLEXINV_LAPACK_INT_OK(n)) {
         return flexinv_i_sparse_psd(ctx, Mf, delta, info);
     }
     double *W = flexinv_i_alloc_mat(&ctx->mem, n, n);
