@@ -6,6 +6,7 @@ include(CMakePackageConfigHelpers)
 
 option(FLEXINV_BUILD_TESTS "Build the test suite" ON)
 option(FLEXINV_BUILD_EXAMPLES "Build the examples" ON)
+option(FLEXINV_BUILD_CLI "Build the flexinv command-line tool (tools/cli)" ON)
 option(BUILD_SHARED_LIBS "Build flexinv as a shared library (the static one is always built)" ON)
 option(FLEXINV_DEV_ASAN "Compile with AddressSanitizer" OFF)
 option(FLEXINV_DEV_UBSAN "Compile with UndefinedBehaviorSanitizer" OFF)
@@ -15,7 +16,7 @@ set_property(CACHE FLEXINV_WITH_SPARSE PROPERTY STRINGS AUTO ON OFF)
 option(FLEXINV_TEST_SANITIZERS "Add a test that builds and runs the suite under ASan+UBSan" OFF)
 set(BLA_VENDOR "" CACHE STRING "BLAS vendor for FindBLAS (empty: OpenBLAS when present, else reference)")
 
-foreach(opt FLEXINV_BUILD_TESTS FLEXINV_BUILD_EXAMPLES BUILD_SHARED_LIBS FLEXINV_DEV_ASAN
+foreach(opt FLEXINV_BUILD_TESTS FLEXINV_BUILD_EXAMPLES FLEXINV_BUILD_CLI BUILD_SHARED_LIBS FLEXINV_DEV_ASAN
         FLEXINV_DEV_UBSAN FLEXINV_DEV_WERROR FLEXINV_TEST_SANITIZERS)
   message(STATUS "flexinv: ${opt} = ${${opt}}")
 endforeach()
@@ -154,4 +155,9 @@ endif()
 if(FLEXINV_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(FLEXINV_BUILD_CLI)
+  add_subdirectory(tools/cli)
+  install(TARGETS flexinv-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -12,7 +12,7 @@ case "$what" in
 esac
 
 packages=(gcc make cmake pkg-config libblas-dev liblapack-dev liblapacke-dev libopenblas-dev
-          libsuitesparse-dev clang libclang-rt-14-dev)
+          libsuitesparse-dev clang libclang-rt-14-dev calculix-ccx)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,32 @@
+# Tests of the command-line tool (tools/cli). Each test_cli_*.c runs the
+# built tool on committed or generated inputs in its own scratch folder;
+# cli_errors.sh runs the malformed-input set of tests/data/cli/bad.
+set(FLEXINV_CLI_DATA ${PROJECT_SOURCE_DIR}/tests/data/cli)
+find_program(FLEXINV_CCX ccx DOC "CalculiX ccx (Debian: calculix-ccx), needed by test_cli_ccx")
+if(NOT FLEXINV_CCX)
+  # The test then fails with a message naming the package: the README's
+  # setup installs it, so a missing ccx is a broken setup, not a skip.
+  set(FLEXINV_CCX ccx)
+endif()
+
+file(GLOB FLEXINV_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_*.c)
+foreach(src ${FLEXINV_CLI_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  set_target_properties(${name} PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE _XOPEN_SOURCE=700
+    FLEXINV_CLI="$<TARGET_FILE:flexinv-cli>"
+    FLEXINV_CLI_DATA="${FLEXINV_CLI_DATA}"
+    FLEXINV_CLI_WORK="${CMAKE_CURRENT_BINARY_DIR}/${name}.work"
+    FLEXINV_CCX="${FLEXINV_CCX}")
+  target_link_libraries(${name} PRIVATE flexinv_static m)
+  flexinv_target_flags(${name})
+  add_dependencies(${name} flexinv-cli)
+  add_test(NAME ${name} COMMAND ${name})
+endforeach()
+
+add_test(NAME cli_errors
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:flexinv-cli>
+          ${FLEXINV_CLI_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli_errors.work)

@@ -1,0 +1,69 @@
+#!/bin/sh
+# Malformed-input set of the command-line tool: each case of
+# tests/data/cli/bad/cases.txt must end with its documented exit code and
+# a message naming the file and line (or entry) at fault, and a failing
+# run must leave no output file and no temporary file behind. Also: JSON
+# to a full device (stdout and --output) is an output error (5) and the
+# device is written, not replaced.
+#   usage: cli_errors.sh FLEXINV DATA_DIR WORK_DIR
+set -u
+cli=$1
+data=$2
+W=$3
+rm -rf "$W"
+mkdir -p "$W"
+cd "$data" || exit 1
+fail=0
+n=0
+while IFS='|' read -r code expect args; do
+  case "$code" in ''|'#'*) continue ;; esac
+  n=$((n + 1))
+  rm -f "$W/out.json" "$W/out.fem" "$W/stderr"
+  args=$(printf '%s' "$args" | sed "s|@W@|$W|g")
+  expect=$(printf '%s' "$expect" | sed "s|@W@|$W|g")
+  # shellcheck disable=SC2086 # the arguments are meant to split
+  "$cli" $args > "$W/stdout" 2> "$W/stderr"
+  rc=$?
+  if [ "$rc" != "$code" ]; then
+    echo "FAIL (exit $rc, want $code): $args"; sed 's/^/    /' "$W/stderr"; fail=$((fail + 1)); continue
+  fi
+  if [ -n "$expect" ] && ! grep -qF -- "$expect" "$W/stderr"; then
+    echo "FAIL (message): $args"; echo "    want: $expect"; sed 's/^/    got:  /' "$W/stderr"
+    fail=$((fail + 1)); continue
+  fi
+  if [ "$code" != 0 ]; then
+    if [ -e "$W/out.json" ] || [ -e "$W/out.fem" ] || [ -s "$W/stdout" ]; then
+      echo "FAIL (output left behind): $args"; fail=$((fail + 1))
+    fi
+    if ! grep -q '^flexinv: error: ' "$W/stderr"; then
+      echo "FAIL (no 'flexinv: error:' line): $args"; fail=$((fail + 1))
+    fi
+  else
+    if ! [ -s "$W/out.json" ]; then
+      echo "FAIL (no output): $args"; fail=$((fail + 1))
+    fi
+  fi
+  if ls "$W" | grep -q '\.tmp\.'; then
+    echo "FAIL (temporary file left): $args"; ls "$W"; fail=$((fail + 1)); rm -f "$W"/*.tmp.*
+  fi
+done < bad/cases.txt
+
+# A full device: the write fails (5) and the device stays a device.
+if [ -c /dev/full ]; then
+  n=$((n + 2))
+  "$cli" eval --mass rod/M.mtx --stiffness rod/K.mtx --nodes rod/nodes.csv --layout ux --modes 3 \
+    > /dev/full 2> "$W/stderr"
+  rc=$?
+  if [ "$rc" != 5 ] || ! grep -qF 'standard output: write failed' "$W/stderr"; then
+    echo "FAIL (stdout to /dev/full: exit $rc)"; cat "$W/stderr"; fail=$((fail + 1))
+  fi
+  "$cli" eval --mass rod/M.mtx --stiffness rod/K.mtx --nodes rod/nodes.csv --layout ux --modes 3 \
+    --output /dev/full 2> "$W/stderr"
+  rc=$?
+  if [ "$rc" != 5 ] || ! [ -c /dev/full ]; then
+    echo "FAIL (--output /dev/full: exit $rc, device kept: $([ -c /dev/full ] && echo yes || echo NO))"
+    cat "$W/stderr"; fail=$((fail + 1))
+  fi
+fi
+echo "cli_errors: $n cases, $fail failed"
+[ "$fail" = 0 ]

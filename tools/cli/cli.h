@@ -1,0 +1,264 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Private interface of the flexinv command-line tool (tools/cli). The tool
+ * reads FE matrices and node coordinates (Matrix Market + CSV, or the
+ * MATRIXSTORAGE export of CalculiX), hands them to the library as CSC and
+ * writes JSON and MBDyn FEM files.
+ *
+ * Every reader and writer keeps its state in caller-visible structs: there
+ * is no global mutable state. Failures are reported through a cli_err,
+ * which keeps the first message and the exit code it maps to; messages
+ * name the file and line ("M.mtx:17: ...") or the matrix entry at fault.
+ */
+#ifndef FLEXINV_CLI_H
+#define FLEXINV_CLI_H
+
+#include <flexinv.h>
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+/* Exit codes; documented in the README and in --help. */
+enum {
+    CLI_OK = 0,
+    CLI_E_USAGE = 2,   /* bad command line */
+    CLI_E_INPUT = 3,   /* an input file is missing, malformed or inconsistent */
+    CLI_E_NUMERIC = 4, /* the library returned a status other than FLEXINV_OK */
+    CLI_E_OUTPUT = 5   /* an output file could not be written */
+};
+
+/* First failure of a run: exit code and a one-line message. */
+typedef struct cli_err {
+    int code;
+    char msg[1200];
+} cli_err;
+
+#if defined(__GNUC__)
+#define CLI_PRINTF(a, b) __attribute__((format(printf, a, b)))
+#else
+#define CLI_PRINTF(a, b)
+#endif
+
+/* Records the failure (only the first one is kept) and returns code. */
+int cli_fail(cli_err *e, int code, const char *fmt, ...) CLI_PRINTF(3, 4);
+
+/* A growable list of messages (warnings, library log lines). */
+typedef struct cli_msgs {
+    char **s;
+    size_t n, cap;
+} cli_msgs;
+/* Returns 0, or -1 when out of memory (the message is then lost). */
+int cli_msgs_add(cli_msgs *m, const char *fmt, ...) CLI_PRINTF(2, 3);
+void cli_msgs_free(cli_msgs *m);
+
+/* Monotonic wall clock in seconds. */
+double cli_now(void);
+
+/* ---- line reader --------------------------------------------------------- */
+
+/* Reads a text file line by line with the line number, stripping LF and
+ * CRLF endings; rejects NUL bytes. size is the file size when it is a
+ * regular file (else -1) and consumed the bytes returned so far, which
+ * lets readers bound header counts by what the file can hold. */
+typedef struct cli_lines {
+    FILE *f;
+    const char *path;
+    char *buf;
+    size_t cap;
+    int64_t line;
+    long long size;
+    long long consumed;
+} cli_lines;
+
+int cli_lines_open(cli_lines *lr, const char *path, cli_err *e);
+/* 1: *out is the next line (modifiable, NUL-terminated); 0: end of file;
+ * -1: error recorded in e. */
+int cli_lines_next(cli_lines *lr, char **out, cli_err *e);
+void cli_lines_close(cli_lines *lr);
+
+/* Next whitespace-separated token of *s (NUL-terminated in place), or NULL. */
+char *cli_token(char **s);
+/* Trims leading and trailing blanks in place. */
+char *cli_trim(char *s);
+/* Strict numbers: the whole token must parse; NaN, Inf and out-of-range
+ * values are refused. On failure *why says why (a static string). */
+int cli_parse_double(const char *tok, double *v, const char **why);
+int cli_parse_int64(const char *tok, int64_t *v, const char **why);
+
+/* ---- symmetric sparse matrices ------------------------------------------ */
+
+/* Symmetric matrix as its upper triangle (row <= column) in CSC, rows
+ * sorted, duplicates merged. Passed to the library as FLEXINV_TRI_UPPER. */
+typedef struct cli_sym {
+    int64_t n;
+    int64_t *colptr; /* n + 1 */
+    int64_t *rowind; /* colptr[n] */
+    double *val;     /* colptr[n] */
+} cli_sym;
+
+void cli_sym_free(cli_sym *a);
+/* y = A x for the full symmetric A (x, y of length n, distinct). */
+void cli_sym_matvec(const cli_sym *a, const double *x, double *y);
+
+/* Entries as read, before assembly: r <= c always; side 1 marks an entry
+ * the file stored as (c, r). line is the file line (for messages). */
+typedef struct cli_trip {
+    int64_t r, c;
+    int64_t line;
+    double v;
+    int side;
+} cli_trip;
+
+typedef struct cli_tripvec {
+    cli_trip *t;
+    size_t n, cap;
+} cli_tripvec;
+
+int cli_tripvec_push(cli_tripvec *tv, int64_t r, int64_t c, double v, int64_t line, int side,
+                     const char *path, cli_err *e);
+void cli_tripvec_free(cli_tripvec *tv);
+
+/* Sorts and merges the triplets into out (consumes and frees tv).
+ * Duplicates are summed. general != 0: the file stored both triangles,
+ * so each off-diagonal pair must agree within sym_tol * max|A|, and the
+ * mean is kept. */
+int cli_assemble(cli_tripvec *tv, int64_t n, int general, double sym_tol, const char *path,
+                 cli_sym *out, cli_err *e);
+
+/* ---- nodes --------------------------------------------------------------- */
+
+/* Node ids (strings without blanks), coordinates and the file line of
+ * each node, in dof order, with a hash index on the ids. */
+typedef struct cli_nodes {
+    int64_t n, cap;
+    char *ids; /* concatenated NUL-terminated ids */
+    size_t ids_len, ids_cap;
+    size_t *id_off; /* n offsets into ids */
+    double *xyz;    /* 3 n */
+    int64_t *line;  /* n */
+    int64_t *hash;  /* open addressing: node index + 1, 0 = empty */
+    size_t nhash;
+} cli_nodes;
+
+int cli_nodes_add(cli_nodes *nd, const char *id, const double xyz[3], int64_t line,
+                  const char *path, cli_err *e);
+/* Builds the id index; a repeated id is an input error naming both lines. */
+int cli_nodes_index(cli_nodes *nd, const char *path, cli_err *e);
+/* Index of id, or -1. */
+int64_t cli_nodes_find(const cli_nodes *nd, const char *id);
+static inline const char *cli_node_id(const cli_nodes *nd, int64_t k)
+{
+    return nd->ids + nd->id_off[k];
+}
+void cli_nodes_free(cli_nodes *nd);
+
+/* ---- readers ------------------------------------------------------------- */
+
+/* Matrix Market, square and symmetric (see io_mtx.c for the rules).
+ * expect_n > 0: the size the node file and layout imply, checked before
+ * anything large is allocated. */
+int cli_mtx_read_sym(const char *path, int64_t expect_n, double sym_tol, cli_sym *out,
+                     cli_err *e);
+/* Matrix Market, general real matrix with expect_rows rows, into a dense
+ * column-major array (caller frees). Used for a caller basis. */
+int cli_mtx_read_dense(const char *path, int64_t expect_rows, int64_t *cols, double **data,
+                       cli_err *e);
+/* CSV with header id,x,y,z (see io_csv.c). */
+int cli_csv_read_nodes(const char *path, cli_nodes *out, cli_err *e);
+
+/* CalculiX MATRIXSTORAGE export: JOB.dof, JOB.sti, JOB.mas and the *NODE
+ * data of JOB.inp. Nodes come out in the order of their first dof in
+ * JOB.dof, with layout ux,uy,uz; notes receives warnings. */
+typedef struct cli_ccx_paths {
+    char *inp, *dof, *sti, *mas;
+} cli_ccx_paths;
+int cli_ccx_paths_make(const char *job, cli_ccx_paths *p);
+void cli_ccx_paths_free(cli_ccx_paths *p);
+int cli_ccx_read(const cli_ccx_paths *p, cli_nodes *nodes, cli_sym *M, cli_sym *K,
+                 cli_msgs *notes, cli_err *e);
+
+/* ---- output files -------------------------------------------------------- */
+
+/* Written to a temporary file in the same directory and renamed into
+ * place only when every output of the run is complete. A path that names
+ * an existing device or pipe (/dev/stdout, a FIFO) is written directly,
+ * and a symbolic link is followed, so that neither is replaced. */
+typedef struct cli_outfile {
+    char *path; /* the file to produce (a symbolic link resolved) */
+    char *tmp;  /* temporary name, NULL when writing directly */
+    FILE *f;
+    int direct;
+} cli_outfile;
+
+int cli_out_open(cli_outfile *o, const char *path, cli_err *e);
+/* Flushes and closes the temporary file; on a write error removes it. */
+int cli_out_close(cli_outfile *o, cli_err *e);
+/* Renames the closed temporary file onto the path. */
+int cli_out_commit(cli_outfile *o, cli_err *e);
+/* Removes the temporary file if it still exists; frees the names. */
+void cli_out_discard(cli_outfile *o);
+
+/* ---- the result of a run, as the writers see it ------------------------- */
+
+enum { CLI_OUT_I_O = 1, CLI_OUT_M_OF = 2, CLI_OUT_M_FF = 4, CLI_OUT_K_FF = 8, CLI_OUT_OMEGA = 16 };
+
+/* Effective mass of the retained modes (see effmass.c). */
+typedef struct cli_effmass {
+    int available;      /* 0: modes not computed or the M_II solve failed */
+    double *reference;  /* r: I_o(a,a) - S(a,a), the mass all interior modes can carry */
+    double *boundary;   /* r: S(a,a), the part that stays with the boundary */
+    double *per_mode;   /* r x m column-major: M_of(a,k)^2 / M_ff(k,k) / reference(a) */
+    double *cumulative; /* r x m */
+    int iterations[6];  /* CG iterations of each M_II solve */
+    double rel_residual[6];
+} cli_effmass;
+
+typedef struct cli_report {
+    /* what was read */
+    const char *input_format; /* "matrix-market" or "calculix" */
+    const char *mass_path, *stiffness_path, *nodes_path, *calculix_job, *basis_path;
+    const char *layout;
+    int ndpn;
+    int slot[6]; /* position of each flexinv_component in a node's dofs, or -1 */
+    const cli_nodes *nodes;
+    int64_t n_boundary;
+    const int64_t *boundary;
+    double origin[3];
+    int64_t modes_requested;
+    int normalization; /* flexinv_normalization */
+    int64_t norm_node;
+    int norm_component;
+    int backend_requested;
+    unsigned outputs;   /* CLI_OUT_* asked for */
+    int modes_computed; /* an eigensolve or caller basis ran */
+    /* what the library returned */
+    const flexinv_result *res;
+    const flexinv_info *info;
+    double rigid_tol;
+    /* derived */
+    const cli_effmass *eff;
+    /* timings of the tool's own phases, seconds (< 0: phase did not run) */
+    double t_read_nodes, t_read_mass, t_read_stiffness, t_read_calculix, t_read_basis;
+    double t_effmass, t_mbdyn;
+    double t_start;
+    const cli_msgs *warnings;
+    const cli_msgs *library_log;
+} cli_report;
+
+/* JSON document of a successful run (schema in the README). Returns 0, or
+ * -1 when the stream reports a write error. */
+int cli_json_write(FILE *f, const cli_report *rep);
+
+/* MBDyn FEM file. variant: CLI_MBDYN_PORTABLE (records 1-10, 11, 12) or
+ * CLI_MBDYN_INVARIANTS (records 1-10, 12, 14-18). M is the free-free mass
+ * matrix the run used. */
+enum { CLI_MBDYN_PORTABLE = 0, CLI_MBDYN_INVARIANTS = 1 };
+int cli_mbdyn_write(FILE *f, const cli_report *rep, const cli_sym *M, int variant, cli_err *e);
+
+/* Effective mass fractions (needs res->R, M_of, M_ff, I_o). */
+int cli_effmass_compute(const cli_sym *M, const flexinv_result *res, cli_effmass *out,
+                        cli_err *e);
+void cli_effmass_free(cli_effmass *eff);
+
+#endif

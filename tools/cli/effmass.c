@@ -1,0 +1,187 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Effective mass of the retained fixed-interface modes (REFERENCE.md 3.4).
+ *
+ * Mode k carries l_k l_k^T / mu_k of the rigid-body mass matrix, with l_k
+ * column k of M_of and mu_k = M_ff(k,k). Summed over every interior mode
+ * this tends to I_o - S, where
+ *
+ *     S = R_B^T (M_BB - M_BI M_II^-1 M_IB) R_B
+ *
+ * (R_B: the rows of R at the boundary dofs) is the part of the rigid-body
+ * mass that no fixed-interface mode can move: the boundary nodes' own mass
+ * plus, for a consistent mass matrix, the coupling the boundary keeps with
+ * its neighbours. The fraction of direction a is therefore
+ *
+ *     sum_k M_of(a,k)^2 / M_ff(k,k)  /  (I_o(a,a) - S(a,a)),
+ *
+ * exactly 1 with all interior modes. For a lumped (diagonal) M, M_IB = 0
+ * and S is the boundary nodes' mass. The public API does not return S, so
+ * it is computed here from the M the tool read: one product with M gives
+ * R_B^T M_BB R_B and b = M_IB R_B e_a, and b^T M_II^-1 b comes from a
+ * Jacobi-preconditioned conjugate-gradient solve. A diagonally scaled
+ * mass matrix has a condition number bounded independently of the mesh
+ * size (Wathen 1987), so CG needs tens of iterations; the quadratic form
+ * b^T y converges with the square of the error of y. Massless dofs (zero
+ * diagonal, hence zero row in a semidefinite M) are left out of the solve.
+ *
+ * Workspace: eight vectors of N doubles.
+ */
+#include "cli.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define CG_TOL 1e-14
+#define CG_MIN_ITER 200
+
+static double dot(const double *x, const double *y, int64_t n)
+{
+    double s = 0.0;
+    for (int64_t i = 0; i < n; i++) {
+        s += x[i] * y[i];
+    }
+    return s;
+}
+
+/* y = M_II x on full-length vectors that vanish on the boundary dofs. */
+static void mii_matvec(const cli_sym *M, const unsigned char *interior, const double *x,
+                       double *y)
+{
+    cli_sym_matvec(M, x, y);
+    for (int64_t i = 0; i < M->n; i++) {
+        if (!interior[i]) {
+            y[i] = 0.0;
+        }
+    }
+}
+
+/* Solves M_II y = b; returns 1 when the residual reached CG_TOL ||b||. */
+static int pcg(const cli_sym *M, const unsigned char *interior, const double *dinv,
+               const double *b, double *y, double *ws, int *iters, double *relres)
+{
+    const int64_t n = M->n;
+    double *r = ws, *z = ws + n, *p = ws + 2 * n, *q = ws + 3 * n;
+    memset(y, 0, sizeof(double) * (size_t)n);
+    memcpy(r, b, sizeof(double) * (size_t)n);
+    const double bnorm = sqrt(dot(b, b, n));
+    *iters = 0;
+    *relres = 0.0;
+    if (bnorm == 0.0) {
+        return 1;
+    }
+    for (int64_t i = 0; i < n; i++) {
+        z[i] = dinv[i] * r[i];
+    }
+    memcpy(p, z, sizeof(double) * (size_t)n);
+    double rz = dot(r, z, n);
+    int64_t maxit = n < CG_MIN_ITER ? CG_MIN_ITER : (n > 20000 ? 20000 : n);
+    for (int64_t it = 1; it <= maxit; it++) {
+        mii_matvec(M, interior, p, q);
+        double pq = dot(p, q, n);
+        if (!(pq > 0.0)) {
+            *iters = (int)it;
+            *relres = sqrt(dot(r, r, n)) / bnorm;
+            return 0; /* M_II not positive definite on the Krylov space */
+        }
+        double alpha = rz / pq;
+        for (int64_t i = 0; i < n; i++) {
+            y[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+        }
+        *iters = (int)it;
+        *relres = sqrt(dot(r, r, n)) / bnorm;
+        if (*relres <= CG_TOL) {
+            return 1;
+        }
+        for (int64_t i = 0; i < n; i++) {
+            z[i] = dinv[i] * r[i];
+        }
+        double rz1 = dot(r, z, n);
+        double beta = rz1 / rz;
+        rz = rz1;
+        for (int64_t i = 0; i < n; i++) {
+            p[i] = z[i] + beta * p[i];
+        }
+    }
+    return 0;
+}
+
+int cli_effmass_compute(const cli_sym *M, const flexinv_result *res, cli_effmass *out,
+                        cli_err *e)
+{
+    memset(out, 0, sizeof *out);
+    const int64_t n = res->n_dofs, r = res->n_rigid, m = res->n_modes;
+    if (!res->R || !res->M_of || !res->M_ff || !res->I_o || r == 0) {
+        return 0;
+    }
+    out->reference = (double *)calloc((size_t)r, sizeof(double));
+    out->boundary = (double *)calloc((size_t)r, sizeof(double));
+    out->per_mode = (double *)calloc((size_t)(r * (m ? m : 1)), sizeof(double));
+    out->cumulative = (double *)calloc((size_t)(r * (m ? m : 1)), sizeof(double));
+    unsigned char *interior = (unsigned char *)calloc((size_t)n, 1);
+    double *work = (double *)malloc(sizeof(double) * (size_t)n * 8);
+    if (!out->reference || !out->boundary || !out->per_mode || !out->cumulative || !interior ||
+        !work) {
+        free(interior);
+        free(work);
+        cli_effmass_free(out);
+        return cli_fail(e, CLI_E_NUMERIC, "out of memory for the effective mass (%lld dofs)",
+                        (long long)n);
+    }
+    for (int64_t i = 0; i < res->n_interior; i++) {
+        interior[res->interior_dofs[i]] = 1;
+    }
+    double *v = work, *w = work + n, *y = work + 2 * n, *dinv = work + 3 * n, *ws = work + 4 * n;
+    /* Diagonal of M: the last entry of each upper-triangle column. */
+    for (int64_t j = 0; j < n; j++) {
+        int64_t last = M->colptr[j + 1] - 1;
+        double d = (last >= M->colptr[j] && M->rowind[last] == j) ? M->val[last] : 0.0;
+        dinv[j] = (interior[j] && d > 0.0) ? 1.0 / d : 0.0;
+    }
+    /* v, w, y, dinv one vector each, ws four (CG's r, z, p, q): 8 n. */
+    int ok = 1;
+    for (int64_t a = 0; a < r; a++) {
+        const double *Ra = res->R + a * n;
+        for (int64_t i = 0; i < n; i++) {
+            v[i] = interior[i] ? 0.0 : Ra[i];
+        }
+        cli_sym_matvec(M, v, w);
+        double sbb = dot(v, w, n);
+        for (int64_t i = 0; i < n; i++) {
+            if (!interior[i]) {
+                w[i] = 0.0; /* b = M_IB R_B e_a */
+            }
+        }
+        int conv = pcg(M, interior, dinv, w, y, ws, &out->iterations[a], &out->rel_residual[a]);
+        ok = ok && conv;
+        double s = sbb - dot(w, y, n);
+        out->boundary[a] = s;
+        out->reference[a] = res->I_o[a + a * r] - s;
+    }
+    for (int64_t a = 0; a < r; a++) {
+        double cum = 0.0;
+        for (int64_t k = 0; k < m; k++) {
+            double l = res->M_of[a + k * r], mu = res->M_ff[k + k * m];
+            double f = (mu > 0.0 && out->reference[a] > 0.0) ? l * l / mu / out->reference[a]
+                                                             : NAN;
+            out->per_mode[a + k * r] = f;
+            cum += f;
+            out->cumulative[a + k * r] = cum;
+        }
+    }
+    free(interior);
+    free(work);
+    out->available = ok;
+    return 0;
+}
+
+void cli_effmass_free(cli_effmass *eff)
+{
+    free(eff->reference);
+    free(eff->boundary);
+    free(eff->per_mode);
+    free(eff->cumulative);
+    memset(eff, 0, sizeof *eff);
+}

@@ -1,0 +1,137 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Node file reader: CSV with the header "id,x,y,z" and one row per node,
+ * in dof order (node k owns the layout's dofs k*d .. k*d+d-1).
+ *
+ * Rules: the header names the columns id, x, y, z in that order (any
+ * case); a UTF-8 byte-order mark, blanks around fields, blank lines and
+ * CRLF line ends are accepted. Each row has exactly four fields; the id
+ * is a non-empty string without blanks or quotes (ids are matched as
+ * strings, so "7" and "07" differ, and they become MBDyn node labels);
+ * the coordinates are finite decimal numbers. Ids must be unique.
+ */
+#include "cli.h"
+
+#include <ctype.h>
+#include <string.h>
+
+/* Splits line at commas into at most max fields (trimmed); returns the
+ * number of fields found, which may exceed max. */
+static int split_csv(char *line, char **field, int max)
+{
+    int n = 0;
+    char *p = line;
+    for (;;) {
+        char *comma = strchr(p, ',');
+        if (comma) {
+            *comma = '\0';
+        }
+        if (n < max) {
+            field[n] = cli_trim(p);
+        }
+        n++;
+        if (!comma) {
+            return n;
+        }
+        p = comma + 1;
+    }
+}
+
+static int lower_eq(const char *a, const char *b)
+{
+    for (; *a && *b; a++, b++) {
+        if (tolower((unsigned char)*a) != tolower((unsigned char)*b)) {
+            return 0;
+        }
+    }
+    return *a == *b;
+}
+
+int cli_csv_read_nodes(const char *path, cli_nodes *out, cli_err *e)
+{
+    memset(out, 0, sizeof *out);
+    cli_lines lr;
+    if (cli_lines_open(&lr, path, e)) {
+        return e->code;
+    }
+    char *line;
+    int rc, header = 0;
+    while ((rc = cli_lines_next(&lr, &line, e)) == 1) {
+        if ((unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB &&
+            (unsigned char)line[2] == 0xBF) {
+            line += 3;
+        }
+        if (*cli_trim(line) == '\0') {
+            continue;
+        }
+        char *f[4];
+        int nf = split_csv(line, f, 4);
+        if (!header) {
+            if (nf != 4 || !lower_eq(f[0], "id") || !lower_eq(f[1], "x") || !lower_eq(f[2], "y") ||
+                !lower_eq(f[3], "z")) {
+                rc = cli_fail(e, CLI_E_INPUT,
+                              "%s:%lld: the header must be 'id,x,y,z' (one row per node, in dof "
+                              "order)",
+                              path, (long long)lr.line);
+                break;
+            }
+            header = 1;
+            continue;
+        }
+        if (nf != 4) {
+            rc = cli_fail(e, CLI_E_INPUT, "%s:%lld: %d fields, expected 4 (id,x,y,z)", path,
+                          (long long)lr.line, nf);
+            break;
+        }
+        if (!*f[0]) {
+            rc = cli_fail(e, CLI_E_INPUT, "%s:%lld: empty node id", path, (long long)lr.line);
+            break;
+        }
+        for (const char *c = f[0]; *c; c++) {
+            if (isspace((unsigned char)*c) || *c == '"' || *c == '\'' ||
+                iscntrl((unsigned char)*c)) {
+                rc = cli_fail(e, CLI_E_INPUT,
+                              "%s:%lld: node id '%s' contains a blank, a quote or a control "
+                              "character",
+                              path, (long long)lr.line, f[0]);
+                break;
+            }
+        }
+        if (rc != 1) {
+            break;
+        }
+        double x[3];
+        static const char *axis[3] = {"x", "y", "z"};
+        for (int k = 0; k < 3 && rc == 1; k++) {
+            const char *why;
+            if (cli_parse_double(f[k + 1], &x[k], &why) != 0) {
+                rc = cli_fail(e, CLI_E_INPUT, "%s:%lld: %s coordinate '%s' of node '%s' %s", path,
+                              (long long)lr.line, axis[k], f[k + 1], f[0], why);
+            }
+        }
+        if (rc != 1) {
+            break;
+        }
+        if (cli_nodes_add(out, f[0], x, lr.line, path, e)) {
+            rc = e->code;
+            break;
+        }
+    }
+    cli_lines_close(&lr);
+    if (rc < 0) {
+        rc = e->code;
+    }
+    if (rc == 0 && !header) {
+        rc = cli_fail(e, CLI_E_INPUT, "%s: empty file (expected the header 'id,x,y,z')", path);
+    }
+    if (rc == 0 && out->n == 0) {
+        rc = cli_fail(e, CLI_E_INPUT, "%s: no node rows after the header", path);
+    }
+    if (rc == 0) {
+        rc = cli_nodes_index(out, path, e);
+    }
+    if (rc) {
+        cli_nodes_free(out);
+    }
+    return rc;
+}

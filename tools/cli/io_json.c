@@ -1,0 +1,396 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * JSON output of a run. The schema is documented in the README; in short:
+ * input echo, rigid_components, the invariants asked for (matrices as
+ * nested row-major lists), omega and frequency_hz, effective mass
+ * fractions, and info (status, timings, residuals, rigid-body check,
+ * error bounds, warnings). Numbers are written with %.17g, which reads
+ * back to the same double; values that are not finite (an error bound
+ * the library cannot give, for instance) are written as null, since JSON
+ * has no NaN or Inf. No JSON library is needed for this one-way writer.
+ */
+#include "cli.h"
+
+#include <math.h>
+#include <string.h>
+
+static void jnum(FILE *f, double x)
+{
+    if (isfinite(x)) {
+        fprintf(f, "%.17g", x);
+    } else {
+        fputs("null", f);
+    }
+}
+
+static void jstr(FILE *f, const char *s)
+{
+    if (!s) {
+        fputs("null", f);
+        return;
+    }
+    fputc('"', f);
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        switch (*p) {
+        case '"':
+            fputs("\\\"", f);
+            break;
+        case '\\':
+            fputs("\\\\", f);
+            break;
+        case '\n':
+            fputs("\\n", f);
+            break;
+        case '\r':
+            fputs("\\r", f);
+            break;
+        case '\t':
+            fputs("\\t", f);
+            break;
+        default:
+            if (*p < 0x20) {
+                fprintf(f, "\\u%04x", *p);
+            } else {
+                fputc(*p, f);
+            }
+        }
+    }
+    fputc('"', f);
+}
+
+static void jvec(FILE *f, const double *x, int64_t n)
+{
+    fputc('[', f);
+    for (int64_t i = 0; i < n; i++) {
+        if (i) {
+            fputs(", ", f);
+        }
+        jnum(f, x[i]);
+    }
+    fputc(']', f);
+}
+
+/* Column-major rows x cols (leading dimension rows) as a list of rows. */
+static void jmat(FILE *f, const double *a, int64_t rows, int64_t cols, const char *ind)
+{
+    fputc('[', f);
+    for (int64_t i = 0; i < rows; i++) {
+        fprintf(f, "%s\n%s  [", i ? "," : "", ind);
+        for (int64_t j = 0; j < cols; j++) {
+            if (j) {
+                fputs(", ", f);
+            }
+            jnum(f, a[i + j * rows]);
+        }
+        fputc(']', f);
+    }
+    fprintf(f, rows ? "\n%s]" : "]", ind);
+}
+
+static void jkey(FILE *f, const char *ind, const char *key, int *first)
+{
+    fprintf(f, "%s\n%s", *first ? "" : ",", ind);
+    jstr(f, key);
+    fputs(": ", f);
+    *first = 0;
+}
+
+static void jmsgs(FILE *f, const cli_msgs *m, const char *ind)
+{
+    fputc('[', f);
+    for (size_t i = 0; m && i < m->n; i++) {
+        fprintf(f, "%s\n%s  ", i ? "," : "", ind);
+        jstr(f, m->s[i]);
+    }
+    fprintf(f, (m && m->n) ? "\n%s]" : "]", ind);
+}
+
+static const char *backend_name(int b)
+{
+    switch (b) {
+    case FLEXINV_BACKEND_DENSE:
+        return "dense";
+    case FLEXINV_BACKEND_BANDED:
+        return "banded";
+    case FLEXINV_BACKEND_SPARSE:
+        return "sparse";
+    default:
+        return "auto";
+    }
+}
+
+/* An optional per-mode array: null when the library gives none. */
+static void jvec_or_null(FILE *f, const double *x, int64_t n)
+{
+    if (x) {
+        jvec(f, x, n);
+    } else {
+        fputs("null", f);
+    }
+}
+
+int cli_json_write(FILE *f, const cli_report *rep)
+{
+    const flexinv_result *res = rep->res;
+    const flexinv_info *info = rep->info;
+    const int64_t r = res->n_rigid, m = res->n_modes;
+    int first = 1;
+    fputc('{', f);
+
+    jkey(f, "  ", "flexinv_version", &first);
+    jstr(f, flexinv_version());
+
+    /* input echo */
+    jkey(f, "  ", "input", &first);
+    {
+        int fi = 1;
+        fputc('{', f);
+        jkey(f, "    ", "format", &fi);
+        jstr(f, rep->input_format);
+        if (rep->calculix_job) {
+            jkey(f, "    ", "calculix_job", &fi);
+            jstr(f, rep->calculix_job);
+        }
+        jkey(f, "    ", "mass", &fi);
+        jstr(f, rep->mass_path);
+        jkey(f, "    ", "stiffness", &fi);
+        jstr(f, rep->stiffness_path);
+        jkey(f, "    ", "nodes", &fi);
+        jstr(f, rep->nodes_path);
+        jkey(f, "    ", "basis", &fi);
+        jstr(f, rep->basis_path);
+        jkey(f, "    ", "layout", &fi);
+        jstr(f, rep->layout);
+        jkey(f, "    ", "n_nodes", &fi);
+        fprintf(f, "%lld", (long long)rep->nodes->n);
+        jkey(f, "    ", "n_dofs", &fi);
+        fprintf(f, "%lld", (long long)res->n_dofs);
+        jkey(f, "    ", "boundary", &fi);
+        fputc('[', f);
+        for (int64_t b = 0; b < rep->n_boundary; b++) {
+            if (b) {
+                fputs(", ", f);
+            }
+            jstr(f, cli_node_id(rep->nodes, rep->boundary[b]));
+        }
+        fputc(']', f);
+        jkey(f, "    ", "origin", &fi);
+        jvec(f, rep->origin, 3);
+        jkey(f, "    ", "modes_requested", &fi);
+        fprintf(f, "%lld", (long long)rep->modes_requested);
+        jkey(f, "    ", "normalization", &fi);
+        if (rep->basis_path) {
+            jstr(f, "basis as given");
+        } else if (rep->normalization == FLEXINV_NORM_MASS) {
+            jstr(f, "mass");
+        } else if (rep->normalization == FLEXINV_NORM_MAX) {
+            jstr(f, "max");
+        } else {
+            char buf[600];
+            snprintf(buf, sizeof buf, "%s:%s", cli_node_id(rep->nodes, rep->norm_node),
+                     flexinv_component_name(rep->norm_component, 0));
+            jstr(f, buf);
+        }
+        fputs("\n  }", f);
+    }
+
+    jkey(f, "  ", "rigid_components", &first);
+    fputc('[', f);
+    for (int64_t a = 0; a < r; a++) {
+        if (a) {
+            fputs(", ", f);
+        }
+        jstr(f, flexinv_component_name(res->rigid_components[a], 1));
+    }
+    fputc(']', f);
+
+    if ((rep->outputs & CLI_OUT_I_O) && res->I_o) {
+        jkey(f, "  ", "I_o", &first);
+        jmat(f, res->I_o, r, r, "  ");
+    }
+    if ((rep->outputs & CLI_OUT_M_OF) && res->M_of) {
+        jkey(f, "  ", "M_of", &first);
+        jmat(f, res->M_of, r, m, "  ");
+    }
+    if ((rep->outputs & CLI_OUT_M_FF) && res->M_ff) {
+        jkey(f, "  ", "M_ff", &first);
+        jmat(f, res->M_ff, m, m, "  ");
+    }
+    if ((rep->outputs & CLI_OUT_K_FF) && res->K_ff) {
+        jkey(f, "  ", "K_ff", &first);
+        jmat(f, res->K_ff, m, m, "  ");
+    }
+    if ((rep->outputs & CLI_OUT_OMEGA) && res->omega) {
+        jkey(f, "  ", "omega", &first);
+        jvec(f, res->omega, m);
+        jkey(f, "  ", "frequency_hz", &first);
+        fputc('[', f);
+        for (int64_t k = 0; k < m; k++) {
+            if (k) {
+                fputs(", ", f);
+            }
+            jnum(f, res->omega[k] / (2.0 * 3.14159265358979323846));
+        }
+        fputc(']', f);
+    }
+    if (rep->eff && rep->eff->reference) {
+        const cli_effmass *eff = rep->eff;
+        int fe = 1;
+        jkey(f, "  ", "effective_mass_fraction", &first);
+        fputc('{', f);
+        jkey(f, "    ", "reference", &fe);
+        jvec(f, eff->reference, r);
+        jkey(f, "    ", "boundary", &fe);
+        jvec(f, eff->boundary, r);
+        jkey(f, "    ", "per_mode", &fe);
+        jmat(f, eff->per_mode, r, m, "    ");
+        jkey(f, "    ", "cumulative", &fe);
+        jmat(f, eff->cumulative, r, m, "    ");
+        jkey(f, "    ", "total", &fe);
+        fputc('[', f);
+        for (int64_t a = 0; a < r; a++) {
+            if (a) {
+                fputs(", ", f);
+            }
+            jnum(f, m ? eff->cumulative[a + (m - 1) * r] : 0.0);
+        }
+        fputc(']', f);
+        jkey(f, "    ", "solver_iterations", &fe);
+        fputc('[', f);
+        for (int64_t a = 0; a < r; a++) {
+            fprintf(f, "%s%d", a ? ", " : "", eff->iterations[a]);
+        }
+        fputc(']', f);
+        jkey(f, "    ", "solver_rel_residual", &fe);
+        jvec(f, eff->rel_residual, r);
+        jkey(f, "    ", "converged", &fe);
+        fputs(eff->available ? "true" : "false", f);
+        fputs("\n  }", f);
+    }
+
+    /* info */
+    jkey(f, "  ", "info", &first);
+    {
+        int fi = 1;
+        fputc('{', f);
+        jkey(f, "    ", "status", &fi);
+        jstr(f, "ok");
+        jkey(f, "    ", "backend", &fi);
+        jstr(f, rep->modes_computed && info->backend_used ? backend_name(info->backend_used)
+                                                          : NULL);
+        jkey(f, "    ", "method", &fi);
+        jstr(f, info->method_used == FLEXINV_METHOD_ROBUST  ? "robust"
+                : info->method_used == FLEXINV_METHOD_PLAIN ? "plain"
+                                                            : NULL);
+        jkey(f, "    ", "n_dofs", &fi);
+        fprintf(f, "%lld", (long long)info->n_dofs);
+        jkey(f, "    ", "n_interior", &fi);
+        fprintf(f, "%lld", (long long)info->n_interior);
+        jkey(f, "    ", "n_rigid", &fi);
+        fprintf(f, "%lld", (long long)info->n_rigid);
+        jkey(f, "    ", "n_modes", &fi);
+        fprintf(f, "%lld", (long long)info->n_modes);
+        jkey(f, "    ", "refine_steps", &fi);
+        fprintf(f, "%d", info->refine_steps);
+        jkey(f, "    ", "lanczos_steps", &fi);
+        fprintf(f, "%d", info->lanczos_steps);
+        jkey(f, "    ", "n_solves", &fi);
+        fprintf(f, "%lld", (long long)info->n_solves);
+        jkey(f, "    ", "factor_nnz", &fi);
+        fprintf(f, "%lld", (long long)info->factor_nnz);
+        jkey(f, "    ", "factor_bytes", &fi);
+        fprintf(f, "%zu", info->factor_bytes);
+        jkey(f, "    ", "peak_bytes", &fi);
+        fprintf(f, "%zu", info->peak_bytes);
+
+        jkey(f, "    ", "timings", &fi);
+        {
+            int ft = 1;
+            fputc('{', f);
+            const struct {
+                const char *k;
+                double v;
+            } t[] = {{"read_nodes", rep->t_read_nodes},
+                     {"read_mass", rep->t_read_mass},
+                     {"read_stiffness", rep->t_read_stiffness},
+                     {"read_calculix", rep->t_read_calculix},
+                     {"read_basis", rep->t_read_basis},
+                     {"setup", info->t_setup},
+                     {"factor", info->t_factor},
+                     {"eigen", info->t_eigen},
+                     {"products", info->t_products},
+                     {"diagnostics", info->t_diagnostics},
+                     {"compute", info->t_compute},
+                     {"effective_mass", rep->t_effmass},
+                     {"write_mbdyn", rep->t_mbdyn},
+                     {"total", cli_now() - rep->t_start}};
+            for (size_t k = 0; k < sizeof t / sizeof t[0]; k++) {
+                jkey(f, "      ", t[k].k, &ft);
+                jnum(f, t[k].v >= 0.0 ? t[k].v : NAN);
+            }
+            fputs("\n    }", f);
+        }
+
+        jkey(f, "    ", "residuals", &fi);
+        {
+            int fr = 1;
+            fputc('{', f);
+            jkey(f, "      ", "max_rel_residual", &fr);
+            jnum(f, rep->modes_computed && res->rel_residual ? info->max_rel_residual : NAN);
+            jkey(f, "      ", "max_orth_error", &fr);
+            jnum(f, rep->modes_computed ? info->max_orth_error : NAN);
+            jkey(f, "      ", "per_mode", &fr);
+            jvec_or_null(f, rep->modes_computed ? res->rel_residual : NULL, m);
+            fputs("\n    }", f);
+        }
+
+        jkey(f, "    ", "rigid_body_check", &fi);
+        {
+            int fr = 1;
+            fputc('{', f);
+            jkey(f, "      ", "value", &fr);
+            jnum(f, info->rigid_check);
+            jkey(f, "      ", "tolerance", &fr);
+            jnum(f, rep->rigid_tol);
+            jkey(f, "      ", "passed", &fr);
+            fputs((info->warnings & FLEXINV_W_RIGID_CHECK) ? "false" : "true", f);
+            fputs("\n    }", f);
+        }
+
+        jkey(f, "    ", "error_bounds", &fi);
+        {
+            int fr = 1;
+            const int have = rep->modes_computed;
+            fputc('{', f);
+            jkey(f, "      ", "max_rel_lambda", &fr);
+            jnum(f, have && res->lambda_bound ? info->max_rel_lambda_bound : NAN);
+            jkey(f, "      ", "lambda_rel", &fr);
+            jvec_or_null(f, have ? res->lambda_bound : NULL, m);
+            jkey(f, "      ", "angle", &fr);
+            jvec_or_null(f, have ? res->angle_bound : NULL, m);
+            jkey(f, "      ", "M_of", &fr);
+            jvec_or_null(f, have ? res->M_of_bound : NULL, m);
+            jkey(f, "      ", "M_ff", &fr);
+            jvec_or_null(f, have ? res->M_ff_bound : NULL, m);
+            fputs("\n    }", f);
+        }
+
+        jkey(f, "    ", "conditioning", &fi);
+        {
+            int fr = 1;
+            fputc('{', f);
+            jkey(f, "      ", "cond_K_II", &fr);
+            jnum(f, info->cond_K_II > 0.0 ? info->cond_K_II : NAN);
+            jkey(f, "      ", "cond_M_II", &fr);
+            jnum(f, info->cond_M_II > 0.0 ? info->cond_M_II : NAN);
+            fputs("\n    }", f);
+        }
+        jkey(f, "    ", "warnings", &fi);
+        jmsgs(f, rep->warnings, "    ");
+        jkey(f, "    ", "library_log", &fi);
+        jmsgs(f, rep->library_log, "    ");
+        fputs("\n  }", f);
+    }
+    fputs("\n}\n", f);
+    return ferror(f) ? -1 : 0;
+}

@@ -1,0 +1,490 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Matrix Market reader (NIST format, https://math.nist.gov/MatrixMarket/).
+ *
+ * Accepted: "%%MatrixMarket matrix coordinate|array real|integer|double
+ * general|symmetric" (keywords in any case), comment lines starting with
+ * '%' and blank lines anywhere before and between entries, LF or CRLF
+ * line ends, one entry per line. Not accepted, each with its own message:
+ * pattern and complex fields, skew-symmetric and hermitian matrices,
+ * non-square matrices, a size other than the nodes and layout give, a
+ * declared entry count the file cannot hold, indices out of range,
+ * missing or extra fields, non-numbers, NaN, Inf and values beyond the
+ * double range, integer entries that are not integers, more or fewer
+ * entries than declared.
+ *
+ * Coordinate entries that repeat a position are summed, as FE assemblers
+ * do. A symmetric file must store one triangle (the standard says the
+ * lower; the upper is accepted too, a common export), not both. A general
+ * file must be symmetric within sym_tol * max|A|; its mean (A + A^T)/2 is
+ * used. Nothing is allocated from the header alone: entries are stored as
+ * they are read, and the header's counts are first checked against the
+ * file size, so a lying header cannot exhaust memory.
+ */
+#include "cli.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct mm_header {
+    int coordinate; /* else array */
+    int integer;    /* else real */
+    int symmetric;  /* else general */
+    int64_t rows, cols, nnz;
+    int64_t size_line;
+} mm_header;
+
+static int lower_eq(const char *a, const char *b)
+{
+    for (; *a && *b; a++, b++) {
+        if (tolower((unsigned char)*a) != tolower((unsigned char)*b)) {
+            return 0;
+        }
+    }
+    return *a == *b;
+}
+
+static int mm_header_read(cli_lines *lr, mm_header *h, cli_err *e)
+{
+    static const char *form =
+        "the first line must be '%%MatrixMarket matrix coordinate|array real|integer "
+        "general|symmetric'";
+    char *line;
+    int rc = cli_lines_next(lr, &line, e);
+    if (rc < 0) {
+        return e->code;
+    }
+    if (rc == 0) {
+        return cli_fail(e, CLI_E_INPUT, "%s: empty file; %s", lr->path, form);
+    }
+    if ((unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB &&
+        (unsigned char)line[2] == 0xBF) {
+        line += 3;
+    }
+    char *p = line;
+    char *t[6];
+    int nt = 0;
+    while (nt < 6 && (t[nt] = cli_token(&p)) != NULL) {
+        nt++;
+    }
+    if (nt < 1 || !lower_eq(t[0], "%%MatrixMarket")) {
+        return cli_fail(e, CLI_E_INPUT, "%s:1: not a Matrix Market file: %s", lr->path, form);
+    }
+    if (nt != 5) {
+        return cli_fail(e, CLI_E_INPUT, "%s:1: banner has %d words, expected 5: %s", lr->path, nt,
+                        form);
+    }
+    if (!lower_eq(t[1], "matrix")) {
+        return cli_fail(e, CLI_E_INPUT, "%s:1: object '%s' is not supported (only 'matrix')",
+                        lr->path, t[1]);
+    }
+    if (lower_eq(t[2], "coordinate")) {
+        h->coordinate = 1;
+    } else if (lower_eq(t[2], "array")) {
+        h->coordinate = 0;
+    } else {
+        return cli_fail(e, CLI_E_INPUT,
+                        "%s:1: format '%s' is not supported (coordinate or array)", lr->path,
+                        t[2]);
+    }
+    if (lower_eq(t[3], "real") || lower_eq(t[3], "double")) {
+        h->integer = 0;
+    } else if (lower_eq(t[3], "integer")) {
+        h->integer = 1;
+    } else {
+        return cli_fail(e, CLI_E_INPUT,
+                        "%s:1: field '%s' is not supported (real or integer: mass and stiffness "
+                        "matrices need real values)",
+                        lr->path, t[3]);
+    }
+    if (lower_eq(t[4], "general")) {
+        h->symmetric = 0;
+    } else if (lower_eq(t[4], "symmetric")) {
+        h->symmetric = 1;
+    } else {
+        return cli_fail(e, CLI_E_INPUT,
+                        "%s:1: symmetry '%s' is not supported (general or symmetric)", lr->path,
+                        t[4]);
+    }
+
+    /* Size line, after comments and blank lines. */
+    for (;;) {
+        rc = cli_lines_next(lr, &line, e);
+        if (rc < 0) {
+            return e->code;
+        }
+        if (rc == 0) {
+            return cli_fail(e, CLI_E_INPUT, "%s:%lld: the file ends before the size line",
+                            lr->path, (long long)lr->line);
+        }
+        p = line;
+        char *first = cli_token(&p);
+        if (!first || first[0] == '%') {
+            continue;
+        }
+        const int want = h->coordinate ? 3 : 2;
+        int64_t v[3] = {0, 0, 0};
+        char *tok = first;
+        for (int k = 0; k < want; k++) {
+            const char *why;
+            if (!tok) {
+                return cli_fail(e, CLI_E_INPUT,
+                                "%s:%lld: size line has %d numbers, expected %d (%s)", lr->path,
+                                (long long)lr->line, k, want,
+                                h->coordinate ? "rows columns entries" : "rows columns");
+            }
+            if (cli_parse_int64(tok, &v[k], &why) != 0) {
+                return cli_fail(e, CLI_E_INPUT, "%s:%lld: size line: '%s' %s", lr->path,
+                                (long long)lr->line, tok, why);
+            }
+            if (v[k] < (k == 2 ? 0 : 1)) {
+                return cli_fail(e, CLI_E_INPUT, "%s:%lld: size line: %lld must be >= %d",
+                                lr->path, (long long)lr->line, (long long)v[k], k == 2 ? 0 : 1);
+            }
+            tok = cli_token(&p);
+        }
+        if (tok) {
+            return cli_fail(e, CLI_E_INPUT, "%s:%lld: size line has more than %d numbers",
+                            lr->path, (long long)lr->line, want);
+        }
+        h->rows = v[0];
+        h->cols = v[1];
+        h->nnz = v[2];
+        h->size_line = lr->line;
+        return 0;
+    }
+}
+
+/* n (n + 1) / 2 without intermediate overflow (n <= INT64_MAX / n). */
+static int64_t tri(int64_t n)
+{
+    return n % 2 ? n * ((n + 1) / 2) : (n / 2) * (n + 1);
+}
+
+/* The declared count must fit in the rest of the file at min_bytes per
+ * entry; this is what keeps a lying header from driving allocations. */
+static int check_room(const cli_lines *lr, int64_t count, int min_bytes, cli_err *e)
+{
+    if (lr->size < 0) {
+        return 0;
+    }
+    long long rest = lr->size - lr->consumed;
+    long long most = (rest + 1) / min_bytes;
+    if (count > most) {
+        return cli_fail(e, CLI_E_INPUT,
+                        "%s:%lld: the header declares %lld entries but the rest of the file "
+                        "(%lld bytes) can hold at most %lld",
+                        lr->path, (long long)lr->line, (long long)count, rest, most);
+    }
+    return 0;
+}
+
+static int parse_value(const cli_lines *lr, const mm_header *h, const char *tok, double *v,
+                       cli_err *e)
+{
+    const char *why;
+    if (h->integer) {
+        int64_t x;
+        if (cli_parse_int64(tok, &x, &why) != 0) {
+            return cli_fail(e, CLI_E_INPUT, "%s:%lld: value '%s' %s (the field is integer)",
+                            lr->path, (long long)lr->line, tok, why);
+        }
+        *v = (double)x;
+        return 0;
+    }
+    if (cli_parse_double(tok, v, &why) != 0) {
+        return cli_fail(e, CLI_E_INPUT, "%s:%lld: value '%s' %s", lr->path, (long long)lr->line,
+                        tok, why);
+    }
+    return 0;
+}
+
+static int parse_index(const cli_lines *lr, const char *tok, const char *what, int64_t n,
+                       int64_t *out, cli_err *e)
+{
+    const char *why;
+    int64_t x;
+    if (cli_parse_int64(tok, &x, &why) != 0) {
+        return cli_fail(e, CLI_E_INPUT, "%s:%lld: %s index '%s' %s", lr->path,
+                        (long long)lr->line, what, tok, why);
+    }
+    if (x < 1 || x > n) {
+        return cli_fail(e, CLI_E_INPUT, "%s:%lld: %s index %lld is outside 1..%lld", lr->path,
+                        (long long)lr->line, what, (long long)x, (long long)n);
+    }
+    *out = x - 1;
+    return 0;
+}
+
+/* Next line holding data (skips blank lines and % comments): 1, 0 at end
+ * of file, -1 on error. */
+static int next_data(cli_lines *lr, char **rest, char **first, cli_err *e)
+{
+    for (;;) {
+        char *line;
+        int rc = cli_lines_next(lr, &line, e);
+        if (rc <= 0) {
+            return rc;
+        }
+        char *p = line;
+        char *t = cli_token(&p);
+        if (t && t[0] != '%') {
+            *first = t;
+            *rest = p;
+            return 1;
+        }
+    }
+}
+
+/* Reads the entries of a coordinate file: calls put(i, j, v, line) with
+ * 0-based indices. */
+typedef int (*put_fn)(void *user, int64_t i, int64_t j, double v, const cli_lines *lr,
+                      cli_err *e);
+
+static int read_coordinate(cli_lines *lr, const mm_header *h, put_fn put, void *user,
+                           cli_err *e)
+{
+    int64_t count = 0;
+    for (;;) {
+        char *p, *t1;
+        int rc = next_data(lr, &p, &t1, e);
+        if (rc < 0) {
+            return e->code;
+        }
+        if (rc == 0) {
+            break;
+        }
+        if (count == h->nnz) {
+            return cli_fail(e, CLI_E_INPUT,
+                            "%s:%lld: more entries than the %lld the size line (line %lld) "
+                            "declares",
+                            lr->path, (long long)lr->line, (long long)h->nnz,
+                            (long long)h->size_line);
+        }
+        char *t2 = cli_token(&p), *t3 = t2 ? cli_token(&p) : NULL, *t4 = t3 ? cli_token(&p) : NULL;
+        if (!t3 || t4) {
+            int k = !t2 ? 1 : !t3 ? 2 : 4;
+            return cli_fail(e, CLI_E_INPUT,
+                            "%s:%lld: expected 3 fields (row column value), found %s%d", lr->path,
+                            (long long)lr->line, k == 4 ? "at least " : "", k);
+        }
+        int64_t i = 0, j = 0;
+        double v = 0.0;
+        if (parse_index(lr, t1, "row", h->rows, &i, e) || parse_index(lr, t2, "column", h->cols,
+                                                                      &j, e) ||
+            parse_value(lr, h, t3, &v, e) || put(user, i, j, v, lr, e)) {
+            return e->code;
+        }
+        count++;
+    }
+    if (count < h->nnz) {
+        return cli_fail(e, CLI_E_INPUT,
+                        "%s:%lld: the size line (line %lld) declares %lld entries but the file "
+                        "ends after %lld",
+                        lr->path, (long long)lr->line, (long long)h->size_line,
+                        (long long)h->nnz, (long long)count);
+    }
+    return 0;
+}
+
+/* Array files list columns top to bottom; a symmetric one lists the lower
+ * triangle of each column (rows j..n-1). */
+static int read_array(cli_lines *lr, const mm_header *h, put_fn put, void *user, cli_err *e)
+{
+    int64_t expected = h->symmetric ? tri(h->rows) : h->rows * h->cols;
+    int64_t count = 0;
+    for (int64_t j = 0; j < h->cols; j++) {
+        for (int64_t i = h->symmetric ? j : 0; i < h->rows; i++) {
+            char *p, *t1;
+            int rc = next_data(lr, &p, &t1, e);
+            if (rc < 0) {
+                return e->code;
+            }
+            if (rc == 0) {
+                return cli_fail(e, CLI_E_INPUT,
+                                "%s:%lld: the array holds %lld values but the file ends after "
+                                "%lld",
+                                lr->path, (long long)lr->line, (long long)expected,
+                                (long long)count);
+            }
+            if (cli_token(&p)) {
+                return cli_fail(e, CLI_E_INPUT,
+                                "%s:%lld: more than one value on the line (array files hold one "
+                                "value per line)",
+                                lr->path, (long long)lr->line);
+            }
+            double v = 0.0;
+            if (parse_value(lr, h, t1, &v, e) || put(user, i, j, v, lr, e)) {
+                return e->code;
+            }
+            count++;
+        }
+    }
+    char *p, *t1;
+    int rc = next_data(lr, &p, &t1, e);
+    if (rc < 0) {
+        return e->code;
+    }
+    if (rc > 0) {
+        return cli_fail(e, CLI_E_INPUT, "%s:%lld: more values than the %lld the array holds",
+                        lr->path, (long long)lr->line, (long long)expected);
+    }
+    return 0;
+}
+
+/* ---- symmetric square matrices ------------------------------------------ */
+
+typedef struct sym_sink {
+    cli_tripvec tv;
+    int symmetric;
+    int64_t first_upper, first_lower; /* lines of the first off-diagonal entry in each triangle */
+} sym_sink;
+
+static int sym_put(void *user, int64_t i, int64_t j, double v, const cli_lines *lr, cli_err *e)
+{
+    sym_sink *s = (sym_sink *)user;
+    if (s->symmetric && i != j) {
+        int64_t *mine = i < j ? &s->first_upper : &s->first_lower;
+        int64_t other = i < j ? s->first_lower : s->first_upper;
+        if (!*mine) {
+            *mine = lr->line;
+        }
+        if (other) {
+            return cli_fail(e, CLI_E_INPUT,
+                            "%s:%lld: entry (%lld,%lld) is %s the diagonal but line %lld stored "
+                            "one %s it: a symmetric file must store one triangle only",
+                            lr->path, (long long)lr->line, (long long)i + 1, (long long)j + 1,
+                            i < j ? "above" : "below", (long long)other,
+                            i < j ? "below" : "above");
+        }
+    }
+    if (v == 0.0) {
+        return 0; /* explicit zeros carry nothing, in either storage */
+    }
+    int side = !s->symmetric && i > j;
+    return cli_tripvec_push(&s->tv, i < j ? i : j, i < j ? j : i, v, lr->line, side, lr->path, e);
+}
+
+int cli_mtx_read_sym(const char *path, int64_t expect_n, double sym_tol, cli_sym *out,
+                     cli_err *e)
+{
+    memset(out, 0, sizeof *out);
+    cli_lines lr;
+    if (cli_lines_open(&lr, path, e)) {
+        return e->code;
+    }
+    mm_header h = {0};
+    sym_sink sink = {{0}, 0, 0, 0};
+    int rc = mm_header_read(&lr, &h, e);
+    if (!rc && h.rows != h.cols) {
+        rc = cli_fail(e, CLI_E_INPUT, "%s:%lld: the matrix is %lld x %lld, not square", path,
+                      (long long)h.size_line, (long long)h.rows, (long long)h.cols);
+    }
+    if (!rc && expect_n > 0 && h.rows != expect_n) {
+        rc = cli_fail(e, CLI_E_INPUT,
+                      "%s:%lld: the matrix is %lld x %lld but the nodes and the layout give "
+                      "%lld dofs",
+                      path, (long long)h.size_line, (long long)h.rows, (long long)h.cols,
+                      (long long)expect_n);
+    }
+    if (!rc) {
+        if (h.coordinate) {
+            rc = check_room(&lr, h.nnz, 6, e); /* "1 1 1\n" */
+        } else {
+            int64_t n = h.rows;
+            if (n > INT64_MAX / n) {
+                rc = cli_fail(e, CLI_E_INPUT, "%s:%lld: %lld x %lld values overflow", path,
+                              (long long)h.size_line, (long long)n, (long long)n);
+            } else {
+                rc = check_room(&lr, h.symmetric ? tri(n) : n * n, 2, e);
+            }
+        }
+    }
+    if (!rc) {
+        sink.symmetric = h.symmetric;
+        rc = h.coordinate ? read_coordinate(&lr, &h, sym_put, &sink, e)
+                          : read_array(&lr, &h, sym_put, &sink, e);
+    }
+    cli_lines_close(&lr);
+    if (rc) {
+        cli_tripvec_free(&sink.tv);
+        return rc;
+    }
+    return cli_assemble(&sink.tv, h.rows, !h.symmetric, sym_tol, path, out, e);
+}
+
+/* ---- dense rectangular matrices (a caller basis) ------------------------ */
+
+typedef struct dense_sink {
+    double *a;
+    int64_t rows;
+} dense_sink;
+
+static int dense_put(void *user, int64_t i, int64_t j, double v, const cli_lines *lr, cli_err *e)
+{
+    dense_sink *s = (dense_sink *)user;
+    double *x = &s->a[i + j * s->rows];
+    *x += v;
+    if (!isfinite(*x)) {
+        return cli_fail(e, CLI_E_INPUT, "%s:%lld: the entries summed into (%lld,%lld) overflow",
+                        lr->path, (long long)lr->line, (long long)i + 1, (long long)j + 1);
+    }
+    return 0;
+}
+
+int cli_mtx_read_dense(const char *path, int64_t expect_rows, int64_t *cols, double **data,
+                       cli_err *e)
+{
+    *data = NULL;
+    *cols = 0;
+    cli_lines lr;
+    if (cli_lines_open(&lr, path, e)) {
+        return e->code;
+    }
+    mm_header h = {0};
+    dense_sink sink = {NULL, 0};
+    int rc = mm_header_read(&lr, &h, e);
+    if (!rc && h.symmetric) {
+        rc = cli_fail(e, CLI_E_INPUT,
+                      "%s:1: a basis is a general (rectangular) matrix, not symmetric", path);
+    }
+    if (!rc && h.rows != expect_rows) {
+        rc = cli_fail(e, CLI_E_INPUT,
+                      "%s:%lld: the basis has %lld rows but the model has %lld interior dofs",
+                      path, (long long)h.size_line, (long long)h.rows, (long long)expect_rows);
+    }
+    if (!rc && h.cols > h.rows) {
+        rc = cli_fail(e, CLI_E_INPUT,
+                      "%s:%lld: the basis has %lld columns, more than its %lld rows", path,
+                      (long long)h.size_line, (long long)h.cols, (long long)h.rows);
+    }
+    if (!rc && h.rows > INT64_MAX / h.cols) {
+        rc = cli_fail(e, CLI_E_INPUT, "%s:%lld: %lld x %lld values overflow", path,
+                      (long long)h.size_line, (long long)h.rows, (long long)h.cols);
+    }
+    if (!rc) {
+        rc = h.coordinate ? check_room(&lr, h.nnz, 6, e) : check_room(&lr, h.rows * h.cols, 2, e);
+    }
+    if (!rc) {
+        sink.rows = h.rows;
+        sink.a = (double *)calloc((size_t)h.rows * (size_t)h.cols, sizeof(double));
+        if (!sink.a) {
+            rc = cli_fail(e, CLI_E_INPUT, "%s: out of memory for a %lld x %lld basis", path,
+                          (long long)h.rows, (long long)h.cols);
+        }
+    }
+    if (!rc) {
+        rc = h.coordinate ? read_coordinate(&lr, &h, dense_put, &sink, e)
+                          : read_array(&lr, &h, dense_put, &sink, e);
+    }
+    cli_lines_close(&lr);
+    if (rc) {
+        free(sink.a);
+        return rc;
+    }
+    *data = sink.a;
+    *cols = h.cols;
+    return 0;
+}

@@ -1,0 +1,915 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * flexinv command-line tool:
+ *
+ *   flexinv eval --mass M.mtx --stiffness K.mtx --nodes nodes.csv --layout ux,uy,uz [options]
+ *   flexinv eval --calculix JOB [options]
+ *
+ * Reads the free-free mass and stiffness matrices and the node
+ * coordinates, evaluates the inertia invariants with the library (CSC
+ * input, 64-bit indices), adds the effective mass of the retained modes
+ * and writes JSON (stdout or --output) and optionally an MBDyn FEM file.
+ *
+ * Order of work, chosen so that a failure leaves nothing behind and shows
+ * up as early as possible: parse and check the command line (exit 2);
+ * create the output files under temporary names (exit 5); read the nodes,
+ * then the matrices, whose size the nodes fix before any large allocation
+ * (exit 3); create and compute (exit 4); write everything, then rename
+ * the finished files into place (exit 5).
+ *
+ * Progress lines and phase timings go to stderr once a run has taken more
+ * than a second (earlier lines are held back and released then), so quick
+ * runs stay quiet; --quiet silences progress and warnings, never errors.
+ */
+#include "cli.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- progress ------------------------------------------------------------ */
+
+#define PROG_HELD 32
+
+typedef struct progress {
+    int quiet, live;
+    double t0, last;
+    char held[PROG_HELD][256];
+    int nheld;
+} progress;
+
+static void prog_release(progress *p)
+{
+    if (!p->live && !p->quiet && cli_now() - p->t0 > 1.0) {
+        p->live = 1;
+        for (int i = 0; i < p->nheld; i++) {
+            fputs(p->held[i], stderr);
+        }
+        p->nheld = 0;
+    }
+}
+
+static void prog_note(progress *p, const char *fmt, ...) CLI_PRINTF(2, 3);
+static void prog_note(progress *p, const char *fmt, ...)
+{
+    if (p->quiet) {
+        return;
+    }
+    char msg[200], line[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    double now = cli_now();
+    snprintf(line, sizeof line, "flexinv: %8.2f s  %s\n", now - p->t0, msg);
+    p->last = now;
+    prog_release(p);
+    if (p->live) {
+        fputs(line, stderr);
+    } else if (p->nheld < PROG_HELD) {
+        memcpy(p->held[p->nheld++], line, sizeof line);
+    }
+}
+
+/* Shared by the library callbacks: log lines and a heartbeat. */
+typedef struct hooks {
+    progress *prog;
+    cli_msgs *liblog;
+} hooks;
+
+static void log_hook(void *user, int level, const char *message)
+{
+    hooks *h = (hooks *)user;
+    if (level <= FLEXINV_LOG_WARN) {
+        cli_msgs_add(h->liblog, "%s", message);
+    } else {
+        prog_note(h->prog, "library: %s", message);
+    }
+}
+
+/* Polled by the library between phases and refinement steps; never asks
+ * to stop, only keeps the user informed during a long compute. */
+static int cancel_hook(void *user)
+{
+    hooks *h = (hooks *)user;
+    prog_release(h->prog);
+    if (h->prog->live && cli_now() - h->prog->last > 5.0) {
+        prog_note(h->prog, "computing ...");
+    }
+    return 0;
+}
+
+/* ---- command line ---------------------------------------------------------- */
+
+typedef struct opts {
+    const char *mass, *stiffness, *nodes, *layout, *calculix, *output, *mbdyn, *mbdyn_format;
+    const char *boundary, *origin, *modes, *normalize, *outputs, *backend, *basis;
+    const char *mass_structure;
+    int quiet;
+} opts;
+
+static const char *usage_text =
+    "usage:\n"
+    "  flexinv eval --mass M.mtx --stiffness K.mtx --nodes nodes.csv --layout ux,uy,uz\n"
+    "               [--boundary ID[,ID...]] [--origin X,Y,Z] [--modes M]\n"
+    "               [--normalize mass|max|NODE:COMPONENT] [--outputs I_o,M_of,M_ff,K_ff,omega]\n"
+    "               [--output FILE.json] [--mbdyn FILE.fem [--mbdyn-format portable|invariants]]\n"
+    "               [--basis PHI.mtx] [--backend auto|dense|banded|sparse]\n"
+    "               [--mass-structure auto|kronecker|general] [--quiet]\n"
+    "  flexinv eval --calculix JOB [same options]\n"
+    "  flexinv --help | --version\n"
+    "\n"
+    "  --mass, --stiffness  free-free M and K, Matrix Market (coordinate or array, real or\n"
+    "                       integer, symmetric or general); duplicated entries are summed\n"
+    "  --nodes              CSV 'id,x,y,z', one row per node in dof order\n"
+    "  --layout             dofs of each node, from ux,uy,uz,rx,ry,rz\n"
+    "  --calculix JOB       JOB.sti, JOB.mas, JOB.dof of *FREQUENCY, SOLVER=MATRIXSTORAGE\n"
+    "                       (without *BOUNDARY) and the *NODE data of JOB.inp\n"
+    "  --boundary           clamped nodes by id (default: the first node)\n"
+    "  --origin             frame origin (default: the first boundary node)\n"
+    "  --modes              fixed-interface modes (default 10)\n"
+    "  --normalize          mode scaling (default mass)\n"
+    "  --outputs            JSON keys to compute and write (default all five)\n"
+    "  --output             JSON file (default stdout)\n"
+    "  --mbdyn              MBDyn FEM file; --mbdyn-format portable (default: records 1-10,\n"
+    "                       11, 12) or invariants (records 1-10, 12, 14-18)\n"
+    "  --basis              caller basis (Matrix Market general, interior dofs x m) instead\n"
+    "                       of computed modes\n"
+    "  --backend            eigen backend (default auto)\n"
+    "  --mass-structure     how I5, I8, I9 of --mbdyn-format invariants use M (default auto)\n"
+    "  --quiet              no progress or warnings on stderr\n"
+    "\n"
+    "exit status: 0 success, 2 usage error, 3 input file error, 4 numerical error reported\n"
+    "by the library, 5 output write error. A failed run leaves no output file.\n";
+
+static int usage_error(cli_err *e, const char *fmt, ...) CLI_PRINTF(2, 3);
+static int usage_error(cli_err *e, const char *fmt, ...)
+{
+    char buf[600];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    return cli_fail(e, CLI_E_USAGE, "%s (run 'flexinv --help' for usage)", buf);
+}
+
+static int parse_args(int argc, char **argv, opts *o, cli_err *e)
+{
+    memset(o, 0, sizeof *o);
+    static const struct {
+        const char *name;
+        size_t off;
+    } table[] = {
+        {"mass", offsetof(opts, mass)},         {"stiffness", offsetof(opts, stiffness)},
+        {"nodes", offsetof(opts, nodes)},       {"layout", offsetof(opts, layout)},
+        {"calculix", offsetof(opts, calculix)}, {"output", offsetof(opts, output)},
+        {"mbdyn", offsetof(opts, mbdyn)},       {"mbdyn-format", offsetof(opts, mbdyn_format)},
+        {"boundary", offsetof(opts, boundary)}, {"origin", offsetof(opts, origin)},
+        {"modes", offsetof(opts, modes)},       {"normalize", offsetof(opts, normalize)},
+        {"outputs", offsetof(opts, outputs)},   {"backend", offsetof(opts, backend)},
+        {"basis", offsetof(opts, basis)},       {"mass-structure", offsetof(opts, mass_structure)},
+    };
+    for (int i = 2; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--quiet") == 0) {
+            o->quiet = 1;
+            continue;
+        }
+        if (strncmp(a, "--", 2) != 0) {
+            return usage_error(e, "unexpected argument '%s'", a);
+        }
+        const char *name = a + 2, *eq = strchr(name, '=');
+        size_t len = eq ? (size_t)(eq - name) : strlen(name);
+        size_t k;
+        for (k = 0; k < sizeof table / sizeof table[0]; k++) {
+            if (strlen(table[k].name) == len && strncmp(table[k].name, name, len) == 0) {
+                break;
+            }
+        }
+        if (k == sizeof table / sizeof table[0]) {
+            return usage_error(e, "unknown option '%.*s'", (int)(len + 2), a);
+        }
+        const char **slotp = (const char **)((char *)o + table[k].off);
+        const char *val = eq ? eq + 1 : (i + 1 < argc ? argv[++i] : NULL);
+        if (!val || !*val) {
+            return usage_error(e, "option --%s needs a value", table[k].name);
+        }
+        if (*slotp) {
+            return usage_error(e, "option --%s given twice", table[k].name);
+        }
+        *slotp = val;
+    }
+    return 0;
+}
+
+static int component_of(const char *s)
+{
+    static const char *names[6] = {"ux", "uy", "uz", "rx", "ry", "rz"};
+    for (int c = 0; c < 6; c++) {
+        if (strcmp(s, names[c]) == 0) {
+            return c;
+        }
+    }
+    return -1;
+}
+
+/* slot[c]: position of component c in the node's dofs, -1 if absent. */
+static int parse_layout(const char *layout, int slot[6], int *ndpn, cli_err *e)
+{
+    char buf[64];
+    if (strlen(layout) >= sizeof buf) {
+        return usage_error(e, "--layout '%s' is too long", layout);
+    }
+    strcpy(buf, layout);
+    for (int c = 0; c < 6; c++) {
+        slot[c] = -1;
+    }
+    int d = 0;
+    char *save = buf;
+    for (;;) {
+        char *comma = strchr(save, ',');
+        if (comma) {
+            *comma = '\0';
+        }
+        int c = component_of(save);
+        if (c < 0) {
+            return usage_error(e, "--layout: '%s' is not one of ux,uy,uz,rx,ry,rz", save);
+        }
+        if (slot[c] >= 0) {
+            return usage_error(e, "--layout: '%s' is repeated", save);
+        }
+        slot[c] = d++;
+        if (!comma) {
+            break;
+        }
+        save = comma + 1;
+    }
+    *ndpn = d;
+    return 0;
+}
+
+static int parse_outputs(const char *s, unsigned *mask, cli_err *e)
+{
+    static const struct {
+        const char *name;
+        unsigned bit;
+    } t[] = {{"I_o", CLI_OUT_I_O},
+             {"M_of", CLI_OUT_M_OF},
+             {"M_ff", CLI_OUT_M_FF},
+             {"K_ff", CLI_OUT_K_FF},
+             {"omega", CLI_OUT_OMEGA}};
+    *mask = 0;
+    const char *p = s;
+    for (;;) {
+        const char *comma = strchr(p, ',');
+        size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        size_t k;
+        for (k = 0; k < 5; k++) {
+            if (strlen(t[k].name) == len && strncmp(t[k].name, p, len) == 0) {
+                break;
+            }
+        }
+        if (k == 5) {
+            return usage_error(e, "--outputs: '%.*s' is not one of I_o,M_of,M_ff,K_ff,omega",
+                               (int)len, p);
+        }
+        *mask |= t[k].bit;
+        if (!comma) {
+            return 0;
+        }
+        p = comma + 1;
+    }
+}
+
+/* Appends "[node k = id 'X' (line L)]" for each "node <k>" of a library
+ * message, since the library counts nodes from 0 in file order. */
+static void explain(const char *msg, const cli_nodes *nd, const char *nodes_file, char *out,
+                    size_t cap)
+{
+    snprintf(out, cap, "%s", msg);
+    int shown = 0;
+    long long seen[3];
+    for (const char *p = strstr(msg, "node "); p && shown < 3; p = strstr(p + 5, "node ")) {
+        const char *q = p + 5;
+        if (!isdigit((unsigned char)*q)) {
+            continue;
+        }
+        long long k = strtoll(q, NULL, 10);
+        int again = 0;
+        for (int i = 0; i < shown; i++) {
+            again |= seen[i] == k;
+        }
+        if (k < 0 || k >= nd->n || again) {
+            continue;
+        }
+        seen[shown] = k;
+        size_t len = strlen(out);
+        snprintf(out + len, cap - len, " [node %lld = id '%s', line %lld of %s]", k,
+                 cli_node_id(nd, k), (long long)nd->line[k], nodes_file);
+        shown++;
+    }
+}
+
+static const char *warning_text(unsigned bit)
+{
+    switch (bit) {
+    case FLEXINV_W_ILL_CONDITIONED:
+        return "K_II is ill-conditioned (condition estimate above 1e12): check units and "
+               "near-mechanisms";
+    case FLEXINV_W_NOT_REFINED:
+        return "mode refinement stopped before the residual reached its floor (see "
+               "info.residuals and info.error_bounds)";
+    case FLEXINV_W_BASIS_NOT_ORTHOGONAL:
+        return "the caller basis is far from M-orthogonal";
+    case FLEXINV_W_PSD_UNCHECKED:
+        return "M was not checked for positive semidefiniteness (large model, no sparse "
+               "backend in this build)";
+    case FLEXINV_W_NEAR_RIGID:
+        return "the lowest mode is nearly rigid (very soft boundary or a mechanism)";
+    default:
+        return NULL;
+    }
+}
+
+/* ---- the run ----------------------------------------------------------------- */
+
+typedef struct run {
+    opts o;
+    cli_err err;
+    progress prog;
+    cli_msgs warnings, liblog, notes;
+    cli_nodes nodes;
+    cli_sym M, K;
+    cli_ccx_paths ccx;
+    int slot[6], ndpn;
+    int64_t *boundary, n_boundary;
+    double origin[3];
+    double *basis;
+    int64_t basis_cols;
+    cli_outfile out_json, out_fem;
+    int have_json, have_fem;
+    flexinv_ctx *ctx;
+    flexinv_info info;
+    cli_effmass eff;
+} run;
+
+static void run_free(run *R)
+{
+    cli_msgs_free(&R->warnings);
+    cli_msgs_free(&R->liblog);
+    cli_msgs_free(&R->notes);
+    cli_nodes_free(&R->nodes);
+    cli_sym_free(&R->M);
+    cli_sym_free(&R->K);
+    cli_ccx_paths_free(&R->ccx);
+    free(R->boundary);
+    free(R->basis);
+    if (R->have_json) {
+        cli_out_discard(&R->out_json);
+    }
+    if (R->have_fem) {
+        cli_out_discard(&R->out_fem);
+    }
+    flexinv_destroy(R->ctx);
+    cli_effmass_free(&R->eff);
+}
+
+static void warn(run *R, const char *fmt, ...) CLI_PRINTF(2, 3);
+static void warn(run *R, const char *fmt, ...)
+{
+    char buf[1200];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    cli_msgs_add(&R->warnings, "%s", buf);
+}
+
+/* Checks of the command line that need no file. */
+static int check_opts(run *R, unsigned *outputs, int *variant, int *backend, int *mstruct)
+{
+    const opts *o = &R->o;
+    cli_err *e = &R->err;
+    if (o->calculix && (o->mass || o->stiffness || o->nodes)) {
+        return usage_error(e, "--calculix replaces --mass, --stiffness and --nodes");
+    }
+    if (!o->calculix && (!o->mass || !o->stiffness || !o->nodes || !o->layout)) {
+        return usage_error(e, "give --mass, --stiffness, --nodes and --layout, or --calculix");
+    }
+    if (o->calculix && o->layout && strcmp(o->layout, "ux,uy,uz") != 0) {
+        return usage_error(e, "--calculix models have the layout ux,uy,uz, not '%s'", o->layout);
+    }
+    if (parse_layout(o->calculix ? "ux,uy,uz" : o->layout, R->slot, &R->ndpn, e)) {
+        return e->code;
+    }
+    *outputs = CLI_OUT_I_O | CLI_OUT_M_OF | CLI_OUT_M_FF | CLI_OUT_K_FF | CLI_OUT_OMEGA;
+    if (o->outputs && parse_outputs(o->outputs, outputs, e)) {
+        return e->code;
+    }
+    *variant = CLI_MBDYN_PORTABLE;
+    if (o->mbdyn_format) {
+        if (!o->mbdyn) {
+            return usage_error(e, "--mbdyn-format needs --mbdyn");
+        }
+        if (strcmp(o->mbdyn_format, "portable") == 0) {
+            *variant = CLI_MBDYN_PORTABLE;
+        } else if (strcmp(o->mbdyn_format, "invariants") == 0) {
+            *variant = CLI_MBDYN_INVARIANTS;
+        } else {
+            return usage_error(e, "--mbdyn-format must be portable or invariants");
+        }
+    }
+    if (o->mbdyn && (R->slot[0] < 0 || R->slot[1] < 0 || R->slot[2] < 0)) {
+        return usage_error(e, "--mbdyn needs a layout with ux,uy,uz");
+    }
+    if (o->output && o->mbdyn && strcmp(o->output, o->mbdyn) == 0) {
+        return usage_error(e, "--output and --mbdyn name the same file");
+    }
+    if (o->basis && (o->modes || o->normalize)) {
+        return usage_error(e, "--basis is used as given: drop --modes and --normalize");
+    }
+    *mstruct = FLEXINV_MASS_AUTO;
+    if (o->mass_structure) {
+        if (*variant != CLI_MBDYN_INVARIANTS || !o->mbdyn) {
+            return usage_error(e, "--mass-structure applies to --mbdyn-format invariants only");
+        }
+        static const char *names[3] = {"auto", "kronecker", "general"};
+        int k;
+        for (k = 0; k < 3 && strcmp(o->mass_structure, names[k]) != 0; k++) {
+        }
+        if (k == 3) {
+            return usage_error(e, "--mass-structure must be auto, kronecker or general");
+        }
+        *mstruct = k; /* FLEXINV_MASS_AUTO, _KRONECKER, _GENERAL */
+    }
+    *backend = FLEXINV_BACKEND_AUTO;
+    if (o->backend) {
+        static const char *names[4] = {"auto", "dense", "banded", "sparse"};
+        int b;
+        for (b = 0; b < 4 && strcmp(o->backend, names[b]) != 0; b++) {
+        }
+        if (b == 4) {
+            return usage_error(e, "--backend must be auto, dense, banded or sparse");
+        }
+        *backend = b;
+    }
+    return 0;
+}
+
+static int split_numbers(const char *s, double *v, int want)
+{
+    char buf[256];
+    if (strlen(s) >= sizeof buf) {
+        return -1;
+    }
+    strcpy(buf, s);
+    int k = 0;
+    char *p = buf;
+    for (;;) {
+        char *comma = strchr(p, ',');
+        if (comma) {
+            *comma = '\0';
+        }
+        const char *why;
+        if (k == want || cli_parse_double(cli_trim(p), &v[k], &why) != 0) {
+            return -1;
+        }
+        k++;
+        if (!comma) {
+            break;
+        }
+        p = comma + 1;
+    }
+    return k == want ? 0 : -1;
+}
+
+/* Options that name nodes, checked against the node table. */
+static int resolve_nodes(run *R, const char *nodes_file, int64_t *norm_node, int *norm_comp,
+                         int *normalization)
+{
+    const opts *o = &R->o;
+    cli_err *e = &R->err;
+    const cli_nodes *nd = &R->nodes;
+    if (o->boundary) {
+        size_t cnt = 1;
+        for (const char *p = o->boundary; *p; p++) {
+            cnt += *p == ',';
+        }
+        R->boundary = (int64_t *)malloc(cnt * sizeof *R->boundary);
+        char *buf = (char *)malloc(strlen(o->boundary) + 1);
+        if (!R->boundary || !buf) {
+            free(buf);
+            return cli_fail(e, CLI_E_INPUT, "out of memory for --boundary");
+        }
+        strcpy(buf, o->boundary);
+        char *p = buf;
+        int rc = 0;
+        for (size_t b = 0; b < cnt && !rc; b++) {
+            char *comma = strchr(p, ',');
+            if (comma) {
+                *comma = '\0';
+            }
+            char *id = cli_trim(p);
+            int64_t k = cli_nodes_find(nd, id);
+            if (k < 0) {
+                rc = usage_error(e, "--boundary: no node with id '%s' in %s", id, nodes_file);
+            }
+            for (size_t c = 0; c < b && !rc; c++) {
+                if (R->boundary[c] == k) {
+                    rc = usage_error(e, "--boundary: node id '%s' is repeated", id);
+                }
+            }
+            R->boundary[b] = k;
+            p = comma ? comma + 1 : p;
+        }
+        free(buf);
+        if (rc) {
+            return rc;
+        }
+        R->n_boundary = (int64_t)cnt;
+    } else {
+        R->boundary = (int64_t *)malloc(sizeof *R->boundary);
+        if (!R->boundary) {
+            return cli_fail(e, CLI_E_INPUT, "out of memory");
+        }
+        R->boundary[0] = 0;
+        R->n_boundary = 1;
+    }
+    if (o->origin) {
+        if (split_numbers(o->origin, R->origin, 3) != 0) {
+            return usage_error(e, "--origin needs three finite numbers X,Y,Z (got '%s')",
+                               o->origin);
+        }
+    } else {
+        memcpy(R->origin, nd->xyz + 3 * R->boundary[0], sizeof R->origin);
+    }
+    *normalization = FLEXINV_NORM_MASS;
+    *norm_node = -1;
+    *norm_comp = -1;
+    if (o->normalize) {
+        if (strcmp(o->normalize, "mass") == 0) {
+            *normalization = FLEXINV_NORM_MASS;
+        } else if (strcmp(o->normalize, "max") == 0) {
+            *normalization = FLEXINV_NORM_MAX;
+        } else {
+            const char *colon = strrchr(o->normalize, ':');
+            if (!colon) {
+                return usage_error(e, "--normalize must be mass, max or NODE:COMPONENT");
+            }
+            char id[512];
+            size_t len = (size_t)(colon - o->normalize);
+            if (len >= sizeof id) {
+                return usage_error(e, "--normalize: node id too long");
+            }
+            memcpy(id, o->normalize, len);
+            id[len] = '\0';
+            int64_t k = cli_nodes_find(nd, id);
+            int c = component_of(colon + 1);
+            if (k < 0) {
+                return usage_error(e, "--normalize: no node with id '%s' in %s", id, nodes_file);
+            }
+            if (c < 0 || R->slot[c] < 0) {
+                return usage_error(e, "--normalize: '%s' is not a component of the layout",
+                                   colon + 1);
+            }
+            for (int64_t b = 0; b < R->n_boundary; b++) {
+                if (R->boundary[b] == k) {
+                    return usage_error(e,
+                                       "--normalize: node '%s' is on the boundary, where the "
+                                       "modes vanish",
+                                       id);
+                }
+            }
+            *normalization = FLEXINV_NORM_DOF;
+            *norm_node = k;
+            *norm_comp = c;
+        }
+    }
+    return 0;
+}
+
+static int run_eval(run *R, int argc, char **argv)
+{
+    cli_err *e = &R->err;
+    const double t_start = cli_now();
+    R->prog.t0 = t_start;
+    R->prog.last = t_start;
+    if (parse_args(argc, argv, &R->o, e)) {
+        return e->code;
+    }
+    const opts *o = &R->o;
+    R->prog.quiet = o->quiet;
+    unsigned outputs = 0;
+    int variant = CLI_MBDYN_PORTABLE, backend = FLEXINV_BACKEND_AUTO, mstruct = FLEXINV_MASS_AUTO;
+    if (check_opts(R, &outputs, &variant, &backend, &mstruct)) {
+        return e->code;
+    }
+    int64_t modes = FLEXINV_DEFAULT_N_MODES;
+    if (o->modes) {
+        const char *why;
+        if (cli_parse_int64(o->modes, &modes, &why) != 0 || modes < 0) {
+            return usage_error(e, "--modes needs an integer >= 0 (got '%s')", o->modes);
+        }
+    }
+
+    /* Outputs first: an unwritable path should not cost a long compute. */
+    if (o->output) {
+        if (cli_out_open(&R->out_json, o->output, e)) {
+            return e->code;
+        }
+        R->have_json = 1;
+    }
+    if (o->mbdyn) {
+        if (cli_out_open(&R->out_fem, o->mbdyn, e)) {
+            return e->code;
+        }
+        R->have_fem = 1;
+    }
+
+    /* Inputs. */
+    cli_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.t_read_nodes = rep.t_read_mass = rep.t_read_stiffness = rep.t_read_basis = -1.0;
+    rep.t_read_calculix = -1.0;
+    rep.t_effmass = rep.t_mbdyn = -1.0;
+    const char *nodes_file;
+    int64_t norm_node = -1;
+    int norm_comp = -1, normalization = FLEXINV_NORM_MASS;
+    if (o->calculix) {
+        if (cli_ccx_paths_make(o->calculix, &R->ccx)) {
+            return cli_fail(e, CLI_E_INPUT, "out of memory");
+        }
+        double t0 = cli_now();
+        if (cli_ccx_read(&R->ccx, &R->nodes, &R->M, &R->K, &R->notes, e)) {
+            return e->code;
+        }
+        rep.t_read_calculix = cli_now() - t0;
+        prog_note(&R->prog, "read %s, %s, %s, %s: %lld nodes (%.2f s)", R->ccx.inp, R->ccx.dof,
+                  R->ccx.mas, R->ccx.sti, (long long)R->nodes.n, rep.t_read_calculix);
+        nodes_file = R->ccx.inp;
+        rep.input_format = "calculix";
+        rep.calculix_job = o->calculix;
+        rep.mass_path = R->ccx.mas;
+        rep.stiffness_path = R->ccx.sti;
+        rep.nodes_path = R->ccx.inp;
+        rep.layout = "ux,uy,uz";
+        for (size_t i = 0; i < R->notes.n; i++) {
+            warn(R, "%s", R->notes.s[i]);
+        }
+        if (resolve_nodes(R, nodes_file, &norm_node, &norm_comp, &normalization)) {
+            return e->code;
+        }
+    } else {
+        double t0 = cli_now();
+        if (cli_csv_read_nodes(o->nodes, &R->nodes, e)) {
+            return e->code;
+        }
+        rep.t_read_nodes = cli_now() - t0;
+        prog_note(&R->prog, "read %s: %lld nodes (%.2f s)", o->nodes, (long long)R->nodes.n,
+                  rep.t_read_nodes);
+        /* Node ids of the options are checked before the (large) matrices are read. */
+        nodes_file = o->nodes;
+        if (resolve_nodes(R, nodes_file, &norm_node, &norm_comp, &normalization)) {
+            return e->code;
+        }
+        if (R->nodes.n > INT64_MAX / R->ndpn) {
+            return cli_fail(e, CLI_E_INPUT, "%s: too many nodes", o->nodes);
+        }
+        const int64_t N = R->nodes.n * R->ndpn;
+        t0 = cli_now();
+        if (cli_mtx_read_sym(o->mass, N, FLEXINV_DEFAULT_SYM_TOL, &R->M, e)) {
+            return e->code;
+        }
+        rep.t_read_mass = cli_now() - t0;
+        prog_note(&R->prog, "read %s: %lld x %lld, %lld stored entries (%.2f s)", o->mass,
+                  (long long)N, (long long)N, (long long)R->M.colptr[N], rep.t_read_mass);
+        t0 = cli_now();
+        if (cli_mtx_read_sym(o->stiffness, N, FLEXINV_DEFAULT_SYM_TOL, &R->K, e)) {
+            return e->code;
+        }
+        rep.t_read_stiffness = cli_now() - t0;
+        prog_note(&R->prog, "read %s: %lld stored entries (%.2f s)", o->stiffness,
+                  (long long)R->K.colptr[N], rep.t_read_stiffness);
+        rep.input_format = "matrix-market";
+        rep.mass_path = o->mass;
+        rep.stiffness_path = o->stiffness;
+        rep.nodes_path = o->nodes;
+        rep.layout = o->layout;
+    }
+    const int64_t n_interior = (R->nodes.n - R->n_boundary) * R->ndpn;
+    if (o->basis) {
+        double t0 = cli_now();
+        if (cli_mtx_read_dense(o->basis, n_interior, &R->basis_cols, &R->basis, e)) {
+            return e->code;
+        }
+        rep.t_read_basis = cli_now() - t0;
+    }
+
+    /* The library. */
+    const int want_modes =
+        (outputs & (CLI_OUT_M_OF | CLI_OUT_M_FF | CLI_OUT_K_FF | CLI_OUT_OMEGA)) || o->mbdyn;
+    flexinv_settings s;
+    flexinv_settings_default(&s);
+    s.outputs = FLEXINV_OUT_I_O;
+    if (want_modes) {
+        s.outputs |= FLEXINV_OUT_M_OF | FLEXINV_OUT_M_FF | FLEXINV_OUT_K_FF | FLEXINV_OUT_OMEGA |
+                     FLEXINV_OUT_R;
+    }
+    if (o->mbdyn) {
+        s.outputs |= FLEXINV_OUT_PHI;
+    }
+    if (o->mbdyn && variant == CLI_MBDYN_INVARIANTS) {
+        s.level = FLEXINV_LEVEL_SECOND; /* I5, I8, I9 for records 16-18 */
+        s.outputs |= FLEXINV_OUT_HIGHER;
+        s.mass_structure = mstruct;
+    }
+    /* The library checks n_modes against the interior at create even when
+     * the outputs need no modes; ask for none then. */
+    s.n_modes = want_modes ? modes : 0;
+    s.normalization = normalization;
+    s.norm_node = norm_node;
+    s.norm_component = norm_comp;
+    s.backend = backend;
+    hooks hk = {&R->prog, &R->liblog};
+    s.log_fn = log_hook;
+    s.log_level = FLEXINV_LOG_INFO;
+    s.cancel_fn = cancel_hook;
+    s.user = &hk;
+
+    flexinv_model mdl;
+    memset(&mdl, 0, sizeof mdl);
+    mdl.n_nodes = R->nodes.n;
+    mdl.coords = R->nodes.xyz;
+    mdl.layout = rep.layout;
+    const cli_sym *mats[2] = {&R->M, &R->K};
+    flexinv_matrix *dst[2] = {&mdl.mass, &mdl.stiffness};
+    for (int k = 0; k < 2; k++) {
+        dst[k]->kind = FLEXINV_MATRIX_CSC;
+        dst[k]->n = mats[k]->n;
+        dst[k]->values = mats[k]->val;
+        dst[k]->colptr = mats[k]->colptr;
+        dst[k]->rowind = mats[k]->rowind;
+        dst[k]->triangle = FLEXINV_TRI_UPPER;
+    }
+    mdl.n_boundary = R->n_boundary;
+    mdl.boundary = R->boundary;
+    mdl.origin = R->origin;
+    if (R->basis) {
+        mdl.basis = R->basis;
+        mdl.n_basis = R->basis_cols;
+    }
+    prog_note(&R->prog, "setup: %lld dofs, %lld interior", (long long)R->M.n,
+              (long long)n_interior);
+    if (flexinv_create(&R->ctx, &mdl, &s, &R->info) != FLEXINV_OK) {
+        char why[1000];
+        explain(R->info.message, &R->nodes, nodes_file, why, sizeof why);
+        return cli_fail(e, CLI_E_NUMERIC, "the library rejected the model (%s): %s",
+                        flexinv_strerror(R->info.status), why);
+    }
+    cli_sym_free(&R->K); /* the context keeps its own copy */
+    prog_note(&R->prog, "setup done (%.2f s), rigid-body check %.3g", R->info.t_setup,
+              R->info.rigid_check);
+    if (want_modes) {
+        prog_note(&R->prog, "computing %lld modes", (long long)(R->basis ? R->basis_cols : modes));
+    }
+    if (flexinv_compute(R->ctx, &R->info) != FLEXINV_OK) {
+        char why[1000];
+        explain(R->info.message, &R->nodes, nodes_file, why, sizeof why);
+        return cli_fail(e, CLI_E_NUMERIC, "the library could not compute (%s): %s",
+                        flexinv_strerror(R->info.status), why);
+    }
+    const flexinv_result *res = flexinv_get_result(R->ctx);
+    if (want_modes) {
+        prog_note(&R->prog,
+                  "compute done (%.2f s: factor %.2f, eigen %.2f, products %.2f, diagnostics "
+                  "%.2f)",
+                  R->info.t_compute, R->info.t_factor, R->info.t_eigen, R->info.t_products,
+                  R->info.t_diagnostics);
+    }
+
+    /* Effective mass and warnings. */
+    if (want_modes) {
+        double t0 = cli_now();
+        if (cli_effmass_compute(&R->M, res, &R->eff, e)) {
+            return e->code;
+        }
+        rep.t_effmass = cli_now() - t0;
+        prog_note(&R->prog, "effective mass (%.2f s)", rep.t_effmass);
+        if (!R->eff.available) {
+            warn(R, "the M_II solve for the effective-mass reference did not converge; the "
+                    "fractions are approximate");
+        }
+        for (int64_t a = 0; a < res->n_rigid; a++) {
+            double tot = res->n_modes ? R->eff.cumulative[a + (res->n_modes - 1) * res->n_rigid]
+                                      : 0.0;
+            if (!(tot >= 0.9)) {
+                warn(R,
+                     "the %lld retained modes capture %.1f %% of the effective mass in direction "
+                     "%s (below 90 %%): use more modes (--modes)",
+                     (long long)res->n_modes, 100.0 * tot,
+                     flexinv_component_name(res->rigid_components[a], 1));
+            }
+        }
+    }
+    if (R->info.warnings & FLEXINV_W_RIGID_CHECK) {
+        warn(R,
+             "rigid-body check ||K R||/(||K|| ||R||) = %.3g exceeds %.3g: the node coordinates, "
+             "the layout or the units do not match K (is %s in dof order, is the layout right, "
+             "is K the free-free stiffness?)",
+             R->info.rigid_check, s.rigid_tol, nodes_file);
+    }
+    for (unsigned bit = 2; bit <= FLEXINV_W_NEAR_RIGID; bit <<= 1) {
+        if ((R->info.warnings & bit) && warning_text(bit)) {
+            warn(R, "%s", warning_text(bit));
+        }
+    }
+
+    /* Outputs. */
+    rep.ndpn = R->ndpn;
+    memcpy(rep.slot, R->slot, sizeof rep.slot);
+    rep.nodes = &R->nodes;
+    rep.n_boundary = R->n_boundary;
+    rep.boundary = R->boundary;
+    memcpy(rep.origin, R->origin, sizeof rep.origin);
+    rep.modes_requested = R->basis ? R->basis_cols : modes;
+    rep.normalization = normalization;
+    rep.norm_node = norm_node;
+    rep.norm_component = norm_comp;
+    rep.backend_requested = backend;
+    rep.outputs = outputs;
+    rep.modes_computed = want_modes;
+    rep.basis_path = o->basis;
+    rep.res = res;
+    rep.info = &R->info;
+    rep.rigid_tol = s.rigid_tol;
+    rep.eff = want_modes ? &R->eff : NULL;
+    rep.warnings = &R->warnings;
+    rep.library_log = &R->liblog;
+    rep.t_start = t_start;
+    if (o->mbdyn) {
+        double t0 = cli_now();
+        if (cli_mbdyn_write(R->out_fem.f, &rep, &R->M, variant, e) ||
+            cli_out_close(&R->out_fem, e)) {
+            return e->code;
+        }
+        rep.t_mbdyn = cli_now() - t0;
+        prog_note(&R->prog, "wrote %s (%.2f s)", o->mbdyn, rep.t_mbdyn);
+    }
+    if (!o->quiet) {
+        for (size_t i = 0; i < R->warnings.n; i++) {
+            fprintf(stderr, "flexinv: warning: %s\n", R->warnings.s[i]);
+        }
+    }
+    if (o->output && (cli_json_write(R->out_json.f, &rep) != 0 || cli_out_close(&R->out_json, e))) {
+        return cli_fail(e, CLI_E_OUTPUT, "%s: write failed", o->output);
+    }
+    /* Every file is complete: move them into place, then print to stdout
+     * (which cannot be taken back) last. */
+    if ((o->mbdyn && cli_out_commit(&R->out_fem, e)) ||
+        (o->output && cli_out_commit(&R->out_json, e))) {
+        return e->code;
+    }
+    if (!o->output && (cli_json_write(stdout, &rep) != 0 || fflush(stdout) != 0)) {
+        return cli_fail(e, CLI_E_OUTPUT, "standard output: write failed");
+    }
+    prog_note(&R->prog, "done");
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
+        strcmp(argv[1], "help") == 0) {
+        fputs(usage_text, argc < 2 ? stderr : stdout);
+        return argc < 2 ? CLI_E_USAGE : 0;
+    }
+    if (strcmp(argv[1], "--version") == 0) {
+        printf("flexinv %s\n", flexinv_version());
+        return 0;
+    }
+    if (strcmp(argv[1], "eval") != 0) {
+        fprintf(stderr, "flexinv: error: unknown command '%s' (run 'flexinv --help' for usage)\n",
+                argv[1]);
+        return CLI_E_USAGE;
+    }
+    for (int i = 2; i < argc; i++) {
+        if (strcmp(argv[i], "--help") == 0) {
+            fputs(usage_text, stdout);
+            return 0;
+        }
+    }
+    run *R = (run *)calloc(1, sizeof *R);
+    if (!R) {
+        fputs("flexinv: error: out of memory\n", stderr);
+        return CLI_E_INPUT;
+    }
+    int rc = run_eval(R, argc, argv);
+    if (rc) {
+        fprintf(stderr, "flexinv: error: %s\n", R->err.msg);
+    }
+    run_free(R);
+    free(R);
+    return rc;
+}
