@@ -30,3 +30,7 @@ endforeach()
 add_test(NAME cli_errors
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:flexinv-cli>
           ${FLEXINV_CLI_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli_errors.work)
+
+add_test(NAME cli_level
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_level.sh $<TARGET_FILE:flexinv-cli>
+          ${FLEXINV_CLI_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli_level.work)

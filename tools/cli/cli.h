@@ -232,6 +232,7 @@ typedef struct cli_report {
     int backend_requested;
     unsigned outputs;   /* CLI_OUT_* asked for */
     int modes_computed; /* an eigensolve or caller basis ran */
+    int level;          /* --level: flexinv_level; I5, I8 (first) and I9 (second) in the JSON */
     /* what the library returned */
     const flexinv_result *res;
     const flexinv_info *info;

@@ -233,6 +233,57 @@ int cli_json_write(FILE *f, const cli_report *rep)
         }
         fputc(']', f);
     }
+    /* Higher-order invariants, ADAMS signs, nested row-major: I5[j][k][c],
+     * I8[j][a][b], I9[j][k][a][b] from the library's column-major blocks. */
+    if (rep->level >= FLEXINV_LEVEL_FIRST && res->I5 && res->I8) {
+        jkey(f, "  ", "I5", &first);
+        fputc('[', f);
+        for (int64_t jj = 0; jj < m; jj++) {
+            fputs(jj ? ",\n   [" : "\n   [", f);
+            for (int64_t k = 0; k < m; k++) {
+                fputs(k ? ", " : "", f);
+                jvec(f, res->I5 + 3 * (k + m * jj), 3);
+            }
+            fputc(']', f);
+        }
+        fputc(']', f);
+        jkey(f, "  ", "I8", &first);
+        fputc('[', f);
+        for (int64_t jj = 0; jj < m; jj++) {
+            double blk[9];
+            for (int a = 0; a < 3; a++) {
+                for (int b = 0; b < 3; b++) {
+                    blk[3 * a + b] = res->I8[a + 3 * b + 9 * jj];
+                }
+            }
+            fputs(jj ? ",\n   [" : "\n   [", f);
+            for (int a = 0; a < 3; a++) {
+                fputs(a ? ", " : "", f);
+                jvec(f, blk + 3 * a, 3);
+            }
+            fputc(']', f);
+        }
+        fputc(']', f);
+    }
+    if (rep->level >= FLEXINV_LEVEL_SECOND && res->I9) {
+        jkey(f, "  ", "I9", &first);
+        fputc('[', f);
+        for (int64_t jj = 0; jj < m; jj++) {
+            fputs(jj ? ",\n   [" : "\n   [", f);
+            for (int64_t k = 0; k < m; k++) {
+                const double *b9 = res->I9 + 9 * (k + m * jj);
+                fputs(k ? ", [" : "[", f);
+                for (int a = 0; a < 3; a++) {
+                    double row[3] = {b9[a], b9[a + 3], b9[a + 6]};
+                    fputs(a ? ", " : "", f);
+                    jvec(f, row, 3);
+                }
+                fputc(']', f);
+            }
+            fputc(']', f);
+        }
+        fputc(']', f);
+    }
     if (rep->eff && rep->eff->reference) {
         const cli_effmass *eff = rep->eff;
         int fe = 1;

@@ -106,7 +106,7 @@ static int cancel_hook(void *user)
 typedef struct opts {
     const char *mass, *stiffness, *nodes, *layout, *calculix, *output, *mbdyn, *mbdyn_format;
     const char *boundary, *origin, *modes, *normalize, *outputs, *backend, *basis;
-    const char *mass_structure;
+    const char *mass_structure, *level;
     int quiet;
 } opts;
 
@@ -117,7 +117,8 @@ static const char *usage_text =
     "               [--normalize mass|max|NODE:COMPONENT] [--outputs I_o,M_of,M_ff,K_ff,omega]\n"
     "               [--output FILE.json] [--mbdyn FILE.fem [--mbdyn-format portable|invariants]]\n"
     "               [--basis PHI.mtx] [--backend auto|dense|banded|sparse]\n"
-    "               [--mass-structure auto|kronecker|general] [--quiet]\n"
+    "               [--mass-structure auto|kronecker|general] [--level rigid|zero|first|second]\n"
+    "               [--quiet]\n"
     "  flexinv eval --calculix JOB [same options]\n"
     "  flexinv --help | --version\n"
     "\n"
@@ -139,6 +140,8 @@ static const char *usage_text =
     "                       of computed modes\n"
     "  --backend            eigen backend (default auto)\n"
     "  --mass-structure     how I5, I8, I9 of --mbdyn-format invariants use M (default auto)\n"
+    "  --level              linearization level: rigid (I_o only), zero (default), first\n"
+    "                       (+ I5, I8), second (+ I9); the JSON then holds I5, I8, I9\n"
     "  --quiet              no progress or warnings on stderr\n"
     "\n"
     "exit status: 0 success, 2 usage error, 3 input file error, 4 numerical error reported\n"
@@ -170,6 +173,7 @@ static int parse_args(int argc, char **argv, opts *o, cli_err *e)
         {"modes", offsetof(opts, modes)},       {"normalize", offsetof(opts, normalize)},
         {"outputs", offsetof(opts, outputs)},   {"backend", offsetof(opts, backend)},
         {"basis", offsetof(opts, basis)},       {"mass-structure", offsetof(opts, mass_structure)},
+        {"level", offsetof(opts, level)},
     };
     for (int i = 2; i < argc; i++) {
         const char *a = argv[i];
@@ -432,8 +436,9 @@ static int check_opts(run *R, unsigned *outputs, int *variant, int *backend, int
     }
     *mstruct = FLEXINV_MASS_AUTO;
     if (o->mass_structure) {
-        if (*variant != CLI_MBDYN_INVARIANTS || !o->mbdyn) {
-            return usage_error(e, "--mass-structure applies to --mbdyn-format invariants only");
+        if ((*variant != CLI_MBDYN_INVARIANTS || !o->mbdyn) && !o->level) {
+            return usage_error(e, "--mass-structure applies to --mbdyn-format invariants or "
+                                  "--level only");
         }
         static const char *names[3] = {"auto", "kronecker", "general"};
         int k;
@@ -606,6 +611,26 @@ static int run_eval(run *R, int argc, char **argv)
     if (check_opts(R, &outputs, &variant, &backend, &mstruct)) {
         return e->code;
     }
+    int level = FLEXINV_LEVEL_ZERO;
+    if (o->level) {
+        static const char *names[4] = {"rigid", "zero", "first", "second"};
+        int k;
+        for (k = 0; k < 4 && strcmp(o->level, names[k]) != 0; k++) {
+        }
+        if (k == 4) {
+            return usage_error(e, "--level must be rigid, zero, first or second");
+        }
+        level = k - 1; /* FLEXINV_LEVEL_RIGID .. FLEXINV_LEVEL_SECOND */
+        if (level == FLEXINV_LEVEL_RIGID) {
+            if (o->outputs && outputs != CLI_OUT_I_O) {
+                return usage_error(e, "--level rigid computes I_o only: drop --outputs");
+            }
+            if (o->mbdyn) {
+                return usage_error(e, "--level rigid has no modes for --mbdyn");
+            }
+            outputs = CLI_OUT_I_O;
+        }
+    }
     int64_t modes = FLEXINV_DEFAULT_N_MODES;
     if (o->modes) {
         const char *why;
@@ -725,6 +750,11 @@ static int run_eval(run *R, int argc, char **argv)
         s.outputs |= FLEXINV_OUT_HIGHER;
         s.mass_structure = mstruct;
     }
+    if (level >= FLEXINV_LEVEL_FIRST && level > s.level) {
+        s.level = level;
+        s.outputs |= FLEXINV_OUT_HIGHER;
+        s.mass_structure = mstruct;
+    }
     /* The library checks n_modes against the interior at create even when
      * the outputs need no modes; ask for none then. */
     s.n_modes = want_modes ? modes : 0;
@@ -839,6 +869,7 @@ static int run_eval(run *R, int argc, char **argv)
     rep.norm_component = norm_comp;
     rep.backend_requested = backend;
     rep.outputs = outputs;
+    rep.level = level;
     rep.modes_computed = want_modes;
     rep.basis_path = o->basis;
     rep.res = res;
