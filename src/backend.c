@@ -91,6 +91,7 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
         return flexinv_i_fail(info, FLEXINV_E_CANCELLED, "cancelled after the factorization");
     }
     info->factor_bytes = f->bytes;
+    info->factor_nnz = f->nnz;
     md->cond_K = f->cond;
 
     /* Guard vectors for the robust method; the plain driver gets one

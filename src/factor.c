@@ -193,6 +193,7 @@ flexinv_status flexinv_i_factor_dense(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
                               (long long)n);
     }
     f->bytes = sizeof(double) * (size_t)n * (size_t)n;
+    f->nnz = n * (n + 1) / 2;
     flexinv_i_csc_to_dense(Kc, d->L);
     for (flexinv_int j = 0; j < n; j++) {
         for (flexinv_int i = 0; i < n; i++) {

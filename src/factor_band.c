@@ -87,6 +87,7 @@ flexinv_status flexinv_i_factor_band(flexinv_ctx *ctx, const flexinv_i_csc *Kc, 
                               (long long)(kd + 1), (long long)n);
     }
     f->bytes = sizeof(double) * (size_t)(kd + 1) * (size_t)n;
+    f->nnz = (kd + 1) * n;
     const flexinv_int ld = kd + 1;
     double anorm = 0.0;
     for (flexinv_int j = 0; j < n; j++) {

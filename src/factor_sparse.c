@@ -221,6 +221,7 @@ flexinv_status flexinv_i_factor_sparse(flexinv_ctx *ctx, const flexinv_i_csc *Kc
         return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the condition estimate");
     }
     f->bytes = (size_t)s->c.lnz * (sizeof(double) + sizeof(SuiteSparse_long));
+    f->nnz = (flexinv_int)s->c.lnz;
     *out = f;
     return FLEXINV_OK;
 }

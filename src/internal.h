@@ -234,6 +234,7 @@ struct flexinv_i_factor {
     void *impl;
     double cond;  /* 1-norm condition estimate of S K_II S, 0 if not computed */
     size_t bytes; /* memory held by the factor */
+    flexinv_int nnz; /* entries of the factor */
     int backend;  /* flexinv_backend */
     flexinv_int solves; /* vectors solved with, counted by half_t */
 };
