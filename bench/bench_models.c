@@ -13,6 +13,7 @@
  * nodes.csv (id,x,y,z), meta.txt (layout and boundary node ids).
  */
 #include "flexinv.h"
+#include "hex_element.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -50,9 +51,19 @@ static void push(trip *t, int64_t i, int64_t j, double k, double m)
     t->m[t->n++] = m;
 }
 
-static void write_mtx(const char *path, const trip *t, int64_t n, int which)
+static FILE *open_out(const char *path)
 {
     FILE *f = fopen(path, "w");
+    if (!f) {
+        perror(path);
+        exit(1);
+    }
+    return f;
+}
+
+static void write_mtx(const char *path, const trip *t, int64_t n, int which)
+{
+    FILE *f = open_out(path);
     fprintf(f, "%%%%MatrixMarket matrix coordinate real symmetric\n%lld %lld %zu\n",
             (long long)n, (long long)n, t->n);
     for (size_t p = 0; p < t->n; p++) {
@@ -67,7 +78,7 @@ static void write_nodes(const char *dir, const double *xyz, int64_t nn)
 {
     char p[512];
     snprintf(p, sizeof p, "%s/nodes.csv", dir);
-    FILE *f = fopen(p, "w");
+    FILE *f = open_out(p);
     fprintf(f, "id,x,y,z\n");
     for (int64_t i = 0; i < nn; i++) {
         fprintf(f, "%lld,%.17g,%.17g,%.17g\n", (long long)i + 1, xyz[3 * i], xyz[3 * i + 1],
@@ -96,50 +107,10 @@ static int gen_rod(int64_t ne, const char *dir)
     write_mtx(p, &t, ne + 1, 1);
     write_nodes(dir, xyz, ne + 1);
     snprintf(p, sizeof p, "%s/meta.txt", dir);
-    FILE *f = fopen(p, "w");
+    FILE *f = open_out(p);
     fprintf(f, "layout ux\nboundary 1\nreference rod\n");
     fclose(f);
     return 0;
-}
-
-/* Trilinear hexahedron: consistent mass and isotropic stiffness by 2x2x2
- * Gauss on a box element of size hx, hy, hz (E = 1, nu = 0.3, rho = 1). */
-static void hex_box(double hx, double hy, double hz, double Ke[24][24], double Me[8][8])
-{
-    const double E = 1.0, nu = 0.3, rho = 1.0;
-    const double lam = E * nu / ((1 + nu) * (1 - 2 * nu)), mu = E / (2 * (1 + nu));
-    static const int sx[8] = {-1, 1, 1, -1, -1, 1, 1, -1}, sy[8] = {-1, -1, 1, 1, -1, -1, 1, 1},
-                     sz[8] = {-1, -1, -1, -1, 1, 1, 1, 1};
-    const double g = 1.0 / sqrt(3.0);
-    memset(Ke, 0, sizeof(double) * 576);
-    memset(Me, 0, sizeof(double) * 64);
-    for (int q = 0; q < 8; q++) {
-        double xi = sx[q] * g, et = sy[q] * g, ze = sz[q] * g;
-        double N[8], dN[8][3];
-        for (int a = 0; a < 8; a++) {
-            N[a] = 0.125 * (1 + sx[a] * xi) * (1 + sy[a] * et) * (1 + sz[a] * ze);
-            dN[a][0] = 0.125 * sx[a] * (1 + sy[a] * et) * (1 + sz[a] * ze) * 2 / hx;
-            dN[a][1] = 0.125 * sy[a] * (1 + sx[a] * xi) * (1 + sz[a] * ze) * 2 / hy;
-            dN[a][2] = 0.125 * sz[a] * (1 + sx[a] * xi) * (1 + sy[a] * et) * 2 / hz;
-        }
-        double w = hx * hy * hz / 8;
-        for (int a = 0; a < 8; a++) {
-            for (int b = 0; b < 8; b++) {
-                Me[a][b] += rho * N[a] * N[b] * w;
-                for (int i = 0; i < 3; i++) {
-                    for (int j = 0; j < 3; j++) {
-                        double v = lam * dN[a][i] * dN[b][j] + mu * dN[a][j] * dN[b][i];
-                        if (i == j) {
-                            for (int c = 0; c < 3; c++) {
-                                v += mu * dN[a][c] * dN[b][c];
-                            }
-                        }
-                        Ke[3 * a + i][3 * b + j] += v * w;
-                    }
-                }
-            }
-        }
-    }
 }
 
 static int gen_brick(int nx, int ny, int nz, const char *dir)
@@ -196,7 +167,7 @@ static int gen_brick(int nx, int ny, int nz, const char *dir)
     write_mtx(p, &t, 3 * nn, 1);
     write_nodes(dir, xyz, nn);
     snprintf(p, sizeof p, "%s/meta.txt", dir);
-    FILE *f = fopen(p, "w");
+    FILE *f = open_out(p);
     fprintf(f, "layout ux,uy,uz\nboundary");
     for (int64_t b = 0; b < py * pz; b++) {
         fprintf(f, " %lld", (long long)b + 1);
