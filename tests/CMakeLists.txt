@@ -58,3 +58,6 @@ if(TARGET test_threads)
               -P ${CMAKE_CURRENT_SOURCE_DIR}/tsan.cmake)
   endif()
 endif()
+
+# The version macros against project(VERSION).
+target_compile_definitions(test_version PRIVATE FLEXINV_PROJECT_VERSION="${PROJECT_VERSION}")
