@@ -118,7 +118,7 @@ typedef enum flexinv_status {
 /** Warning bits in flexinv_info.warnings. Warnings never change the status. */
 enum {
     FLEXINV_W_RIGID_CHECK = 1u << 0,      /**< ||K R|| / (||K|| ||R||) above settings.rigid_tol */
-    FLEXINV_W_ILL_CONDITIONED = 1u << 1,  /**< K_II nearly singular (cond estimate above 1e12) */
+    FLEXINV_W_ILL_CONDITIONED = 1u << 1,  /**< scaled K_II ill-conditioned (cond estimate above 1e12) */
     FLEXINV_W_NOT_REFINED = 1u << 2,      /**< refinement stopped before the residual reached its floor */
     FLEXINV_W_BASIS_NOT_ORTHOGONAL = 1u << 3, /**< caller basis far from M-orthogonal (info only) */
     FLEXINV_W_PSD_UNCHECKED = 1u << 4,  /**< large sparse M not tested for semidefiniteness
@@ -291,7 +291,8 @@ typedef enum flexinv_method {
 /** Matrix storage kinds for flexinv_matrix. */
 typedef enum flexinv_matrix_kind {
     FLEXINV_MATRIX_DENSE = 0, /**< full n x n column-major, both triangles stored */
-    FLEXINV_MATRIX_CSC = 1    /**< compressed sparse column (needs the sparse backend) */
+    FLEXINV_MATRIX_CSC = 1    /**< compressed sparse column, 64-bit indices; duplicates are summed;
+                                   accepted by every build and backend */
 } flexinv_matrix_kind;
 
 /** Which triangle a CSC matrix stores. */
@@ -493,7 +494,7 @@ FLEXINV_API const char *flexinv_version(void);
 /** Capability bits of this build. */
 enum {
     FLEXINV_CAP_DENSE = 1u << 0, /**< LAPACK dense backend (always) */
-    FLEXINV_CAP_SPARSE = 1u << 1 /**< sparse backend and CSC input */
+    FLEXINV_CAP_SPARSE = 1u << 1 /**< the sparse (CHOLMOD) backend */
 };
 /** Bitmask of FLEXINV_CAP_* available in this build. */
 FLEXINV_API unsigned flexinv_capabilities(void);
@@ -553,8 +554,8 @@ FLEXINV_API flexinv_matrix flexinv_matrix_dense(flexinv_int n, const double *val
  * @return FLEXINV_OK, FLEXINV_E_NULL, FLEXINV_E_DIM, FLEXINV_E_NOT_FINITE,
  *         FLEXINV_E_NOT_SYMMETRIC, FLEXINV_E_SETTINGS, FLEXINV_E_LAYOUT,
  *         FLEXINV_E_BOUNDARY, FLEXINV_E_NOT_PSD, FLEXINV_E_TOO_MANY_MODES,
- *         FLEXINV_E_NOMEM, FLEXINV_E_OVERFLOW, FLEXINV_E_BACKEND_UNAVAILABLE,
- *         FLEXINV_E_CANCELLED.
+ *         FLEXINV_E_NOT_KRONECKER (declared Kronecker mass that is not),
+ *         FLEXINV_E_NOMEM, FLEXINV_E_OVERFLOW, FLEXINV_E_CANCELLED.
  */
 FLEXINV_API flexinv_status flexinv_create(flexinv_ctx **ctx, const flexinv_model *model,
                                           const flexinv_settings *settings, flexinv_info *info);
@@ -563,17 +564,20 @@ FLEXINV_API flexinv_status flexinv_create(flexinv_ctx **ctx, const flexinv_model
  * Compute the outputs asked for in the settings. On failure the previous
  * result (if any) stays valid and unchanged.
  *
- * @return FLEXINV_OK, FLEXINV_E_NULL, FLEXINV_E_UNDERCONSTRAINED,
- *         FLEXINV_E_TOO_MANY_MODES, FLEXINV_E_NORMALIZATION, FLEXINV_E_NOT_POSDEF,
+ * @return FLEXINV_OK, FLEXINV_E_NULL, FLEXINV_E_DIM (a caller-basis column without
+ *         mass), FLEXINV_E_UNDERCONSTRAINED, FLEXINV_E_TOO_MANY_MODES,
+ *         FLEXINV_E_NORMALIZATION, FLEXINV_E_NOT_POSDEF, FLEXINV_E_NOT_KRONECKER,
  *         FLEXINV_E_NO_CONVERGENCE, FLEXINV_E_NOMEM, FLEXINV_E_OVERFLOW,
- *         FLEXINV_E_BACKEND_UNAVAILABLE, FLEXINV_E_BACKEND_FAILED, FLEXINV_E_CANCELLED.
+ *         FLEXINV_E_BACKEND_UNAVAILABLE (the sparse backend forced in a build without
+ *         it), FLEXINV_E_BACKEND_FAILED, FLEXINV_E_CANCELLED.
  */
 FLEXINV_API flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info);
 
 /**
  * Replace the settings of a context. The allocator, sym_tol, psd_tol and
- * check_psd are fixed at create; differing values give FLEXINV_E_SETTINGS.
- * On failure the context keeps its settings.
+ * check_psd are fixed at create; differing values give FLEXINV_E_SETTINGS;
+ * n_modes above the interior gives FLEXINV_E_TOO_MANY_MODES. On failure the
+ * context keeps its settings.
  */
 FLEXINV_API flexinv_status flexinv_update_settings(flexinv_ctx *ctx,
                                                    const flexinv_settings *settings,
