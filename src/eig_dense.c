@@ -69,8 +69,17 @@ flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f, flex
         LAPACK_dsygst(&one, "L", &ln, C, &ln, flexinv_i_factor_dense_L(f), &ln, &linfo);
         il = ln - lk + 1;
         iu = ln;
+        iwork[2 * n] = 0;
         LAPACK_dsyevr("V", "I", "L", &ln, C, &ln, &vl, &vu, &il, &iu, &abstol, &mfound, w, Z, &ln,
                       iwork, &wq, &lwork, iwork + 2 * n, &liwork, &linfo);
+        /* A failed query leaves the sizes undefined: never allocate from them. */
+        if (linfo != 0 || !(wq >= 1.0 && wq < (double)FLEXINV_LAPACK_INT_MAX) ||
+            iwork[2 * n] < 1) {
+            info->backend_code = linfo;
+            st = flexinv_i_fail(info, FLEXINV_E_BACKEND_FAILED,
+                                "dsyevr workspace query failed (INFO = %d)", (int)linfo);
+            goto done;
+        }
         lwork = (lapack_int)wq + 1;
         liwork = iwork[2 * n];
         work = flexinv_i_alloc_mat(mem, lwork, 1);
@@ -133,6 +142,12 @@ flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f, flex
         iu = lk;
         LAPACK_dsygvx(&one, "V", "I", "L", &ln, A, &ln, C, &ln, &vl, &vu, &il, &iu, &abstol,
                       &mfound, w, Z, &ln, &wq, &lwork, iwork, iwork + 5 * n, &linfo);
+        if (linfo != 0 || !(wq >= 1.0 && wq < (double)FLEXINV_LAPACK_INT_MAX)) {
+            info->backend_code = linfo;
+            st = flexinv_i_fail(info, FLEXINV_E_BACKEND_FAILED,
+                                "dsygvx workspace query failed (INFO = %d)", (int)linfo);
+            goto done;
+        }
         lwork = (lapack_int)wq + 1;
         work = flexinv_i_alloc_mat(mem, lwork, 1);
         if (!work) {

@@ -291,10 +291,11 @@ flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
 flexinv_status flexinv_i_check_modes(const flexinv_ctx *ctx, const flexinv_settings *s,
                                      flexinv_info *info)
 {
-    /* Only a compute that needs modes is bound by the interior size. */
+    /* Only a compute that needs modes is bound by the interior size; the
+     * mask is taken within the level, as compute takes it. */
     const unsigned mode_outputs = FLEXINV_OUT_M_OF | FLEXINV_OUT_M_FF | FLEXINV_OUT_K_FF |
-                                  FLEXINV_OUT_OMEGA | FLEXINV_OUT_PHI;
-    if (!ctx->basis && (s->outputs & mode_outputs) && s->n_modes > ctx->n_i) {
+                                  FLEXINV_OUT_OMEGA | FLEXINV_OUT_PHI | FLEXINV_OUT_HIGHER;
+    if (!ctx->basis && (flexinv_i_level_outputs(s) & mode_outputs) && s->n_modes > ctx->n_i) {
         return flexinv_i_fail(info, FLEXINV_E_TOO_MANY_MODES,
                               "n_modes = %lld exceeds the %lld interior dofs", (long long)s->n_modes,
                               (long long)ctx->n_i);
