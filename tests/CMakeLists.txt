@@ -61,3 +61,23 @@ endif()
 
 # The version macros against project(VERSION).
 target_compile_definitions(test_version PRIVATE FLEXINV_PROJECT_VERSION="${PROJECT_VERSION}")
+
+# A bounded libFuzzer run of the API (clang), replaying tests/fuzz/corpus_api first.
+if(FLEXINV_TEST_SANITIZERS)
+  find_program(FLEXINV_CLANG clang)
+  set(fuzz_defs "")
+  set(fuzz_incs ${FLEXINV_LAPACK_H} ${FLEXINV_CBLAS_H})
+  set(fuzz_libs ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+  if(FLEXINV_HAVE_SPARSE)
+    set(fuzz_defs -DFLEXINV_HAVE_SPARSE)
+    list(APPEND fuzz_incs ${FLEXINV_CHOLMOD_INCLUDE})
+    list(APPEND fuzz_libs ${FLEXINV_CHOLMOD_LIB})
+  endif()
+  string(REPLACE ";" "\\;" fuzz_incs_arg "${fuzz_incs}")
+  string(REPLACE ";" "\\;" fuzz_libs_arg "${fuzz_libs}")
+  add_test(NAME fuzz_api
+    COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/fuzz
+            -DCLANG=${FLEXINV_CLANG} -DDEFS=${fuzz_defs} -DINCS=${fuzz_incs_arg}
+            -DLIBS=${fuzz_libs_arg} -DSECONDS=45
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/fuzz.cmake)
+endif()
