@@ -25,22 +25,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char *backend_name(int b)
-{
-    switch (b) {
-    case FLEXINV_BACKEND_DENSE:
-        return "dense";
-    case FLEXINV_BACKEND_BANDED:
-        return "banded";
-    case FLEXINV_BACKEND_SPARSE:
-        return "sparse";
-    case FLEXINV_BACKEND_AUTO:
-        return "auto";
-    default:
-        return "-";
-    }
-}
-
 static void warn_string(unsigned w, char *buf, size_t len)
 {
     static const struct {
@@ -68,6 +52,12 @@ static void warn_string(unsigned w, char *buf, size_t len)
     }
 }
 
+static const char *name_or_dash(int b)
+{
+    const char *s = flexinv_backend_name(b);
+    return s ? s : "-";
+}
+
 static int n_rows = 0, n_not_holding = 0, n_failed = 0;
 
 /* One row: solve c with the method, compare with the reference eigenvalues
@@ -81,7 +71,7 @@ static void row(const sm_case *c, int method, int n_modes, const sm_real *lam, i
     if (st != FLEXINV_OK) {
         n_failed++;
         printf("%-36s %-6s %-6s  status %d: %.70s\n", c->name, mname,
-               backend_name(o.info.backend_used), st, o.info.message);
+               name_or_dash(o.info.backend_used), st, o.info.message);
         sm_run_free(&o);
         return;
     }
@@ -99,12 +89,12 @@ static void row(const sm_case *c, int method, int n_modes, const sm_real *lam, i
     }
     if (o.m == 0) {
         printf("%-36s %-6s %-6s %11s %12s %5s %10.3g %-12s %8.3f\n", c->name, mname,
-               backend_name(o.info.backend_used), "-", "-", "-", o.info.cond_K_II, warn,
+               name_or_dash(o.info.backend_used), "-", "-", "-", o.info.cond_K_II, warn,
                o.info.t_total);
     } else {
         n_not_holding += !holds;
         printf("%-36s %-6s %-6s %11.3g %12.3g %5s %10.3g %-12s %8.3f\n", c->name, mname,
-               backend_name(o.info.backend_used), err, lb, holds ? "yes" : "NO",
+               name_or_dash(o.info.backend_used), err, lb, holds ? "yes" : "NO",
                o.info.cond_K_II, warn, o.info.t_total);
     }
     fflush(stdout);

@@ -22,20 +22,6 @@
 #define DENSE_AUTO_MAX 400
 #define BANDED_MAX_KD 48
 
-static const char *backend_name(int b)
-{
-    switch (b) {
-    case FLEXINV_BACKEND_DENSE:
-        return "dense";
-    case FLEXINV_BACKEND_BANDED:
-        return "banded";
-    case FLEXINV_BACKEND_SPARSE:
-        return "sparse";
-    default:
-        return "auto";
-    }
-}
-
 static int choose(const flexinv_ctx *ctx, flexinv_int kd)
 {
     const flexinv_int n = ctx->n_i;
@@ -69,7 +55,7 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
     info->backend_used = b;
     info->method_used = ctx->set.method;
     flexinv_i_log(ctx, FLEXINV_LOG_INFO, "backend %s: n_interior %lld, bandwidth %lld, %lld modes",
-                  backend_name(b), (long long)n, (long long)kd, (long long)m);
+                  flexinv_backend_name(b), (long long)n, (long long)kd, (long long)m);
     double t0 = flexinv_i_now();
     switch (b) {
     case FLEXINV_BACKEND_DENSE:

@@ -58,6 +58,13 @@ const char *flexinv_strerror(int status)
     return status_text[status];
 }
 
+const char *flexinv_backend_name(int backend)
+{
+    static const char *const names[4] = {"auto", "dense", "banded", "sparse"};
+    return backend >= FLEXINV_BACKEND_AUTO && backend <= FLEXINV_BACKEND_SPARSE ? names[backend]
+                                                                                : NULL;
+}
+
 const char *flexinv_component_name(int component, int rigid)
 {
     static const char *const u[6] = {"ux", "uy", "uz", "rx", "ry", "rz"};

@@ -82,20 +82,6 @@ static const char *method_name(int m)
     return m == FLEXINV_METHOD_PLAIN ? "plain" : "robust";
 }
 
-static const char *backend_name(int b)
-{
-    switch (b) {
-    case FLEXINV_BACKEND_DENSE:
-        return "dense";
-    case FLEXINV_BACKEND_BANDED:
-        return "banded";
-    case FLEXINV_BACKEND_SPARSE:
-        return "sparse";
-    default:
-        return "auto";
-    }
-}
-
 /* The backends the robust method runs on: AUTO and every explicit one. */
 static int robust_backends(int *b)
 {
@@ -432,7 +418,7 @@ static double run_case(const sm_case *c, int vectors, double omega_tol, int plai
         }
         char tag[160];
         snprintf(tag, sizeof tag, "%s [%s, %s]", c->name, method_name(method),
-                 backend_name(backend));
+                 flexinv_backend_name(backend));
         sm_run o;
         int st = sm_solve(c, method, backend, -1, &o);
         CHECK(st == FLEXINV_OK, "%s: status %d (%s): %s", tag, st, flexinv_strerror(st),
@@ -444,7 +430,7 @@ static double run_case(const sm_case *c, int vectors, double omega_tol, int plai
                 have_ref = 1;
             }
             snprintf(tag, sizeof tag, "%s [%s, %s -> %s]", c->name, method_name(method),
-                     backend_name(backend), backend_name(o.info.backend_used));
+                     flexinv_backend_name(backend), flexinv_backend_name(o.info.backend_used));
             double e = check_solve(tag, c, &o, &f, !plain, plain ? 0.0 : omega_tol);
             if (k == 0) {
                 err_auto = e;
@@ -510,7 +496,7 @@ static void test_cantilever(void)
         if (k == 0) {
             auto_used = o.info.backend_used;
         }
-        CHECK(st == FLEXINV_OK, "cantilever 2000 [%s]: status %d: %s", backend_name(bk[k]), st,
+        CHECK(st == FLEXINV_OK, "cantilever 2000 [%s]: status %d: %s", flexinv_backend_name(bk[k]), st,
               o.info.message);
         if (st == FLEXINV_OK) {
             if (!have_ref) {
@@ -526,8 +512,8 @@ static void test_cantilever(void)
                 }
             }
             char tag[96];
-            snprintf(tag, sizeof tag, "%s [robust, %s -> %s]", c.name, backend_name(bk[k]),
-                     backend_name(o.info.backend_used));
+            snprintf(tag, sizeof tag, "%s [robust, %s -> %s]", c.name, flexinv_backend_name(bk[k]),
+                     flexinv_backend_name(o.info.backend_used));
             double es = check_solve(tag, &c, &o, &f, 1, 1e-7);
             double ec = 0.0;
             for (int i = 0; i < 4; i++) {
@@ -538,7 +524,7 @@ static void test_cantilever(void)
             }
             printf("cantilever 2000 el [%s]: largest omega error vs Sturm %.3g, vs continuum "
                    "%.3g (%.2f s)\n",
-                   backend_name(o.info.backend_used), es, ec, o.info.t_total);
+                   flexinv_backend_name(o.info.backend_used), es, ec, o.info.t_total);
         }
         sm_run_free(&o);
     }
@@ -562,7 +548,7 @@ static void test_cantilever(void)
         CHECK(sm_reference(&c, o.m, 0, NULL, 0, &f) == 0, "reference");
         char tag[96];
         snprintf(tag, sizeof tag, "%s [robust, auto -> %s]", c.name,
-                 backend_name(o.info.backend_used));
+                 flexinv_backend_name(o.info.backend_used));
         double es = check_solve(tag, &c, &o, &f, 1, 0.0);
         double ec = 0.0;
         for (int i = 0; i < 4; i++) {
@@ -570,7 +556,7 @@ static void test_cantilever(void)
         }
         printf("cantilever 10000 el [%s]: largest omega error vs Sturm %.3g, vs continuum %.3g, "
                "cond_K_II %.3g (%.2f s)\n",
-               backend_name(o.info.backend_used), es, ec, o.info.cond_K_II, o.info.t_total);
+               flexinv_backend_name(o.info.backend_used), es, ec, o.info.cond_K_II, o.info.t_total);
         sm_ref_free(&f);
     }
     sm_run_free(&o);
@@ -699,7 +685,7 @@ static void test_units(void)
     for (int k = 0; k < nb; k++) {
         sm_run a;
         int st = sm_solve(&si, FLEXINV_METHOD_ROBUST, bk[k], -1, &a);
-        CHECK(st == FLEXINV_OK, "units SI [%s]: status %d: %s", backend_name(bk[k]), st,
+        CHECK(st == FLEXINV_OK, "units SI [%s]: status %d: %s", flexinv_backend_name(bk[k]), st,
               a.info.message);
         if (st != FLEXINV_OK) {
             sm_run_free(&a);
@@ -715,7 +701,7 @@ static void test_units(void)
             snprintf(name, sizeof name, "units %s", u[v].name);
             CHECK(sm_units_beam(&c, name, ne, u[v].cL, u[v].cm, u[v].ct) == 0, "build");
             sm_run b;
-            snprintf(tag, sizeof tag, "%s [robust, %s]", name, backend_name(bk[k]));
+            snprintf(tag, sizeof tag, "%s [robust, %s]", name, flexinv_backend_name(bk[k]));
             st = sm_solve(&c, FLEXINV_METHOD_ROBUST, bk[k], -1, &b);
             CHECK(st == FLEXINV_OK, "%s: status %d: %s", tag, st, b.info.message);
             if (st == FLEXINV_OK) {
@@ -752,7 +738,7 @@ static void test_units(void)
             sm_case_free(&c);
         }
         char tag_si[64];
-        snprintf(tag_si, sizeof tag_si, "units SI [robust, %s]", backend_name(bk[k]));
+        snprintf(tag_si, sizeof tag_si, "units SI [robust, %s]", flexinv_backend_name(bk[k]));
         check_solve(tag_si, &si, &a, &fsi, 1, 0.0);
         sm_run_free(&a);
     }
@@ -785,7 +771,7 @@ static void test_far(void)
             }
             char tag[128];
             snprintf(tag, sizeof tag, "far-off body%s [robust, %s]",
-                     explicit_origin ? " (explicit origin)" : "", backend_name(bk[k]));
+                     explicit_origin ? " (explicit origin)" : "", flexinv_backend_name(bk[k]));
             sm_run a, b;
             int sa = sm_solve(&near_c, FLEXINV_METHOD_ROBUST, bk[k], -1, &a);
             int sb = sm_solve(&far_c, FLEXINV_METHOD_ROBUST, bk[k], -1, &b);
@@ -823,7 +809,7 @@ static void test_repeated(void)
               "build");
         for (int k = 0; k < nb; k++) {
             char tag[128];
-            snprintf(tag, sizeof tag, "%s [robust, %s]", c.name, backend_name(bk[k]));
+            snprintf(tag, sizeof tag, "%s [robust, %s]", c.name, flexinv_backend_name(bk[k]));
             sm_run o, o2;
             int st = sm_solve(&c, FLEXINV_METHOD_ROBUST, bk[k], -1, &o);
             CHECK(st == FLEXINV_OK, "%s: status %d (%s): %s", tag, st, flexinv_strerror(st),
@@ -919,7 +905,7 @@ static void test_soft_spring(void)
         for (int k = 0; k < nb; k++) {
             char tag[160];
             snprintf(tag, sizeof tag, "%s [robust, %s] (exact cond %.2g)", name,
-                     backend_name(bk[k]), cond);
+                     flexinv_backend_name(bk[k]), cond);
             sm_run o;
             int st = sm_solve(&c, FLEXINV_METHOD_ROBUST, bk[k], -1, &o);
             if (cond < 1e14) {
@@ -983,7 +969,7 @@ static void test_tiny(void)
         sm_run o;
         int st = sm_solve(&c, FLEXINV_METHOD_ROBUST, bk[k], 0, &o);
         CHECK(st == FLEXINV_OK && o.m == 0, "m = 0 [%s]: status %d, m %d: %s",
-              backend_name(bk[k]), st, o.m, o.info.message);
+              flexinv_backend_name(bk[k]), st, o.m, o.info.message);
         if (st == FLEXINV_OK) {
             check_I_o("cantilever 10 el, m = 0", &c, &o);
         }
@@ -1000,7 +986,7 @@ static void test_tiny(void)
         int st = sm_solve(&c, FLEXINV_METHOD_ROBUST, bk[k], 4, &o);
         CHECK(st == FLEXINV_E_TOO_MANY_MODES,
               "lumped 3 el, m = 4 of 3 finite [%s]: status %d, want FLEXINV_E_TOO_MANY_MODES",
-              backend_name(bk[k]), st);
+              flexinv_backend_name(bk[k]), st);
         sm_run_free(&o);
     }
     sm_case_free(&c);

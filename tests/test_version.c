@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* The header's version macros, flexinv_version() and CMake's
- * project(VERSION) must agree (the build passes the latter in). */
+ * project(VERSION) must agree (the build passes the latter in); the
+ * backend names. */
 #include "flexinv.h"
 #include "harness.h"
 
@@ -17,5 +18,13 @@ int main(void)
           flexinv_version(), macros);
     CHECK(strcmp(FLEXINV_PROJECT_VERSION, macros) == 0, "CMake project version %s, macros %s",
           FLEXINV_PROJECT_VERSION, macros);
+    /* Backend names, bounded on both sides. */
+    static const char *want[4] = {"auto", "dense", "banded", "sparse"};
+    for (int b = FLEXINV_BACKEND_AUTO; b <= FLEXINV_BACKEND_SPARSE; b++) {
+        const char *s = flexinv_backend_name(b);
+        CHECK(s && strcmp(s, want[b]) == 0, "backend %d named %s", b, s ? s : "(null)");
+    }
+    CHECK(flexinv_backend_name(-1) == NULL && flexinv_backend_name(4) == NULL,
+          "out-of-range backends have no name");
     return harness_summary("test_version");
 }

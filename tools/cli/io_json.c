@@ -105,20 +105,6 @@ static void jmsgs(FILE *f, const cli_msgs *m, const char *ind)
     fprintf(f, (m && m->n) ? "\n%s]" : "]", ind);
 }
 
-static const char *backend_name(int b)
-{
-    switch (b) {
-    case FLEXINV_BACKEND_DENSE:
-        return "dense";
-    case FLEXINV_BACKEND_BANDED:
-        return "banded";
-    case FLEXINV_BACKEND_SPARSE:
-        return "sparse";
-    default:
-        return "auto";
-    }
-}
-
 /* An optional per-mode array: null when the library gives none. */
 static void jvec_or_null(FILE *f, const double *x, int64_t n)
 {
@@ -327,7 +313,7 @@ int cli_json_write(FILE *f, const cli_report *rep)
         jkey(f, "    ", "status", &fi);
         jstr(f, "ok");
         jkey(f, "    ", "backend", &fi);
-        jstr(f, rep->modes_computed && info->backend_used ? backend_name(info->backend_used)
+        jstr(f, rep->modes_computed && info->backend_used ? flexinv_backend_name(info->backend_used)
                                                           : NULL);
         jkey(f, "    ", "method", &fi);
         jstr(f, info->method_used == FLEXINV_METHOD_ROBUST  ? "robust"
