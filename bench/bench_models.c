@@ -20,6 +20,17 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <time.h>
+
+/* FLEXINV_BENCH_LOG set: the library's log with wall-clock stamps. */
+static void log_line(void *user, int level, const char *message)
+{
+    (void)user;
+    (void)level;
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    fprintf(stderr, "[%.3f] %s\n", ts.tv_sec + 1e-9 * ts.tv_nsec, message);
+}
 
 typedef struct trip {
     int64_t *i, *j;
@@ -284,6 +295,10 @@ static int run(const char *dir, int m, int backend)
     fclose(f);
     flexinv_settings s;
     flexinv_settings_default(&s);
+    if (getenv("FLEXINV_BENCH_LOG")) {
+        s.log_fn = log_line;
+        s.log_level = FLEXINV_LOG_DEBUG;
+    }
     s.n_modes = m;
     s.backend = backend;
     flexinv_model mdl = {0};

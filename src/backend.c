@@ -76,6 +76,8 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
         flexinv_i_factor_free(f);
         return flexinv_i_fail(info, FLEXINV_E_CANCELLED, "cancelled after the factorization");
     }
+    flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "factored: %lld entries, cond %.3g", (long long)f->nnz,
+                  f->cond);
     info->factor_bytes = f->bytes;
     info->factor_nnz = f->nnz;
     md->cond_K = f->cond;
@@ -83,8 +85,8 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
     /* Guard vectors for the robust method; the plain driver gets one
      * neighbour (dense) or none beyond Lanczos' own (banded, sparse). */
     /* Dense: dsyevr's cost hardly depends on k, so p = m; the Lanczos
-     * backends pay per vector, and the Lanczos start is already accurate to
-     * 1e-8, so fewer guards suffice there. */
+     * backends pay per vector, and the Lanczos start is already converged
+     * to 1e-12 (its rounding floor), so fewer guards suffice there. */
     flexinv_int p = plain ? 1 : (m < 5 ? 5 : m);
     if (!plain && b != FLEXINV_BACKEND_DENSE) {
         p = m / 2 < 5 ? 5 : (m / 2 > 16 ? 16 : m / 2);
@@ -100,12 +102,16 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
     if (b == FLEXINV_BACKEND_DENSE) {
         st = flexinv_i_dense_start(ctx, f, m, &k, &X0, plain_lambda, &md->cond_M, &mu_rest, info);
     } else {
-        /* A loose tolerance suffices before refinement; the plain variant
+        /* Lanczos converges faster than the refinement's subspace
+         * iteration, so it goes to 1e-12 and the refinement only removes
+         * the rounding of the double-precision run; the plain variant
          * converges Lanczos itself as far as it goes (as eigsh does). */
         md->cond_M = 0.0;
-        st = flexinv_i_lanczos_start(ctx, f, m, &k, &X0, plain_lambda, plain ? 1e-14 : 1e-8,
+        st = flexinv_i_lanczos_start(ctx, f, m, &k, &X0, plain_lambda, plain ? 1e-14 : 1e-12,
                                      &mu_rest, info);
     }
+    flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "start vectors: %lld, %d Lanczos steps, %lld solves",
+                  (long long)k, info->lanczos_steps, (long long)f->solves);
     if (st == FLEXINV_OK) {
         st = flexinv_i_refine(ctx, f, m, k, X0, plain_lambda, mu_rest, md, info);
     }
@@ -115,6 +121,7 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
         flexinv_i_factor_free(f);
         return st;
     }
+    flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "refined: %lld solves", (long long)f->solves);
     /* Condition of M_II on the Lanczos paths: the same factorization of its
      * diagonally scaled form (Inf when a massless dof leaves it singular). */
     if (b != FLEXINV_BACKEND_DENSE) {

@@ -51,13 +51,27 @@ static double nrm2(flexinv_int n, const double *x)
     return cblas_dnrm2((int)n, x, 1);
 }
 
-/* w <- w - V (V^T w), twice, V = first j columns. */
-static void reorth(flexinv_int n, flexinv_int j, const double *V, double *w, double *h)
+/* w <- w - V (V^T w) over the first j columns, repeated while a pass
+ * removes more than 1 - 1/sqrt(2) of w (Daniel, Gragg, Kaufman and
+ * Stewart, Math. Comp. 30, 1976): one pass usually suffices after the
+ * three-term recurrence has removed the large components. Returns ||w||;
+ * h accumulates the coefficients. */
+static double reorth(flexinv_int n, flexinv_int j, const double *V, double *w, double *h,
+                     double *hp)
 {
-    for (int pass = 0; pass < 2; pass++) {
-        cblas_dgemv(CblasColMajor, CblasTrans, (int)n, (int)j, 1.0, V, (int)n, w, 1, 0.0, h, 1);
-        cblas_dgemv(CblasColMajor, CblasNoTrans, (int)n, (int)j, -1.0, V, (int)n, h, 1, 1.0, w, 1);
+    double before = nrm2(n, w);
+    memset(h, 0, sizeof(double) * (size_t)j);
+    for (int pass = 0; pass < 3; pass++) {
+        cblas_dgemv(CblasColMajor, CblasTrans, (int)n, (int)j, 1.0, V, (int)n, w, 1, 0.0, hp, 1);
+        cblas_dgemv(CblasColMajor, CblasNoTrans, (int)n, (int)j, -1.0, V, (int)n, hp, 1, 1.0, w, 1);
+        cblas_daxpy((int)j, 1.0, hp, 1, h, 1);
+        double after = nrm2(n, w);
+        if (after > 0.7071067811865476 * before) {
+            return after;
+        }
+        before = after;
     }
+    return before;
 }
 
 flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_int m,
@@ -75,7 +89,7 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
     /* Basis cap: shift-invert separates the wanted end well, and the
      * refinement finishes the job; full reorthogonalisation costs
      * 2 n ncv^2 flops, so the cap stays moderate. */
-    flexinv_int ncv = 2 * k + 10;
+    flexinv_int ncv = 3 * k + 10;
     if (ncv > n) {
         ncv = n;
     }
@@ -83,12 +97,12 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
     double *t = flexinv_i_alloc_mat(mem, n, 1);
     double *alpha = flexinv_i_alloc_mat(mem, ncv, 1);
     double *beta = flexinv_i_alloc_mat(mem, ncv, 1);
-    double *h = flexinv_i_alloc_mat(mem, ncv + 1, 1);
+    double *h = flexinv_i_alloc_mat(mem, 2 * (ncv + 1), 1);
     double *d = flexinv_i_alloc_mat(mem, ncv, 1);
     double *e = flexinv_i_alloc_mat(mem, ncv, 1);
     double *Z = flexinv_i_alloc_mat(mem, ncv, ncv);
     double *work = flexinv_i_alloc_mat(mem, 2 * ncv + 2, 1);
-    double *Y = NULL;
+    double *Y = NULL, *Zk = NULL;
     if (!V || !t || !alpha || !beta || !h || !d || !e || !Z || !work) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the Lanczos basis (%lld x %lld)",
                             (long long)n, (long long)(ncv + 1));
@@ -115,9 +129,14 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
         if ((st = apply_op(ctx, f, vj, t, w)) != FLEXINV_OK) {
             goto done;
         }
+        /* Three-term recurrence, then full reorthogonalisation. */
+        if (j > 0) {
+            cblas_daxpy((int)n, -beta[j - 1], V + (j - 1) * n, 1, w, 1);
+        }
         alpha[j] = cblas_ddot((int)n, vj, 1, w, 1);
-        reorth(n, j + 1, V, w, h);
-        beta[j] = nrm2(n, w);
+        cblas_daxpy((int)n, -alpha[j], vj, 1, w, 1);
+        beta[j] = reorth(n, j + 1, V, w, h, h + ncv + 1);
+        alpha[j] += h[j];
         nsteps = j + 1;
         double tnorm = fabs(alpha[0]) + (j > 0 ? fabs(beta[j - 1]) : 0.0);
         if (beta[j] <= 1e3 * DBL_EPSILON * tnorm && j + 1 < ncv) {
@@ -125,7 +144,7 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
             for (flexinv_int i = 0; i < n; i++) {
                 w[i] = next_uniform(&seed);
             }
-            reorth(n, j + 1, V, w, h);
+            reorth(n, j + 1, V, w, h, h + ncv + 1);
             beta[j] = 0.0;
             cblas_dscal((int)n, 1.0 / nrm2(n, w), w, 1);
         } else if (j + 1 < ncv) {
@@ -178,15 +197,20 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the Ritz vectors");
         goto done;
     }
-    /* Reorder Z's top-k columns to descending mu, then Y = V Z. */
+    /* Z's top-k columns in descending mu, then Y = V Z by one product. */
+    Zk = flexinv_i_alloc_mat(mem, nsteps, k);
+    if (!Zk) {
+        st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the Ritz vectors");
+        goto done;
+    }
     for (flexinv_int c = 0; c < k; c++) {
-        memcpy(h, Z + (nsteps - 1 - c) * nsteps, sizeof(double) * (size_t)nsteps);
-        cblas_dgemv(CblasColMajor, CblasNoTrans, (int)n, (int)nsteps, 1.0, V, (int)n, h, 1, 0.0,
-                    Y + c * n, 1);
+        memcpy(Zk + c * nsteps, Z + (nsteps - 1 - c) * nsteps, sizeof(double) * (size_t)nsteps);
         if (ritz_lambda) {
             ritz_lambda[c] = 1.0 / d[nsteps - 1 - c];
         }
     }
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)k, (int)nsteps, 1.0, V,
+                (int)n, Zk, (int)nsteps, 0.0, Y, (int)n);
     if ((st = f->ops->half_t(f, Y, k)) != FLEXINV_OK) {
         goto done;
     }
@@ -205,5 +229,6 @@ done:
     flexinv_i_free(mem, Z);
     flexinv_i_free(mem, work);
     flexinv_i_free(mem, Y);
+    flexinv_i_free(mem, Zk);
     return st;
 }

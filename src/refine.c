@@ -179,18 +179,28 @@ static flexinv_status ritz(const flexinv_i_csc *Kc, const flexinv_i_csc *Mc, ref
     return FLEXINV_OK;
 }
 
-/* rho_j = ||r_j||_{K^-1} / ||x_j||_K; leaves L^-1 S r_j in Rs. */
-static flexinv_status residual_norms(flexinv_i_factor *f, refine_ws *w)
+/* rho_j = ||r_j||_{K^-1} / ||x_j||_K; leaves L^-1 S r_j in Rs. With kdiag
+ * (diag K_II) also the floor of rho_j set by storing x_j in double: a
+ * rounding dx = eps |x| of random signs has ||dx||_K^2 about
+ * eps^2 sum_i K_ii x_i^2, and no correction removes it. */
+static flexinv_status residual_norms(flexinv_i_factor *f, refine_ws *w, const double *kdiag,
+                                     double *floor)
 {
     const flexinv_int n = w->n;
     flexinv_status st = f->ops->half(f, w->Rs, w->k);
     for (flexinv_int j = 0; j < w->k; j++) {
-        double s = 0.0;
+        double s = 0.0, d = 0.0;
         for (flexinv_int i = 0; i < n; i++) {
             s += w->Rs[i + j * n] * w->Rs[i + j * n];
         }
         double xkx = flexinv_i_dot_dd(n, w->X + j * n, w->KXh + j * n, w->KXl + j * n);
         w->rho[j] = xkx > 0.0 ? sqrt(s / xkx) : INFINITY;
+        if (kdiag) {
+            for (flexinv_int i = 0; i < n; i++) {
+                d += kdiag[i] * w->X[i + j * n] * w->X[i + j * n];
+            }
+            floor[j] = xkx > 0.0 ? DBL_EPSILON * sqrt(d / xkx) : 0.0;
+        }
     }
     return st;
 }
@@ -294,7 +304,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     const flexinv_i_csc *Kc = &ctx->Kii, *Mc = &ctx->Mii;
     flexinv_i_mem *mem = &ctx->mem;
     flexinv_status st = FLEXINV_OK;
-    double *D = NULL, *dk = NULL;
+    double *D = NULL, *dk = NULL, *kdiag = NULL, *floor = NULL;
     refine_ws ws = {0};
     if (k > INT32_MAX / 64) {
         flexinv_i_free(mem, X0);
@@ -318,7 +328,9 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     ws.lwork = (lapack_int)(3 * k + 64 * k);
     ws.work = flexinv_i_alloc_mat(mem, ws.lwork, 1);
     dk = flexinv_i_alloc_mat(mem, k, 1);
-    if (!ws.T || !ws.KXh || !ws.KXl || !ws.MXh || !ws.MXl || !ws.Rs || !ws.Ar || !ws.Br ||
+    floor = flexinv_i_alloc_mat(mem, k, 1);
+    kdiag = plain ? NULL : flexinv_i_alloc_mat(mem, n, 1);
+    if ((!plain && !kdiag) || !floor || !ws.T || !ws.KXh || !ws.KXl || !ws.MXh || !ws.MXl || !ws.Rs || !ws.Ar || !ws.Br ||
         !ws.w || !ws.theta || !ws.rho || !ws.work || !dk) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the refinement (%lld x %lld)",
                             (long long)n, (long long)k);
@@ -336,31 +348,38 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             flexinv_i_residual_dd(n, ws.KXh + j * n, ws.KXl + j * n, ws.theta[j],
                                   ws.MXh + j * n, ws.MXl + j * n, ws.Rs + j * n);
         }
-        if ((st = residual_norms(f, &ws)) != FLEXINV_OK) {
+        if ((st = residual_norms(f, &ws, NULL, NULL)) != FLEXINV_OK) {
             goto done;
         }
     } else {
         if ((st = ritz(Kc, Mc, &ws, info)) != FLEXINV_OK) {
             goto done;
         }
-        if ((st = residual_norms(f, &ws)) != FLEXINV_OK) {
+        for (flexinv_int i = 0; i < n; i++) {
+            kdiag[i] = flexinv_i_csc_diag(Kc, i);
+        }
+        if ((st = residual_norms(f, &ws, kdiag, floor)) != FLEXINV_OK) {
             goto done;
         }
         double prev = INFINITY;
         int steps = 0;
         for (;;) {
-            double cur = 0.0;
+            double cur = 0.0, over = 0.0;
             for (flexinv_int j = 0; j < m; j++) {
                 cur = fmax(cur, ws.rho[j]);
+                over = fmax(over, ws.rho[j] / floor[j]);
             }
-            flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "refinement step %d: max rho = %.3e", steps,
-                          cur);
+            flexinv_i_log(ctx, FLEXINV_LOG_DEBUG,
+                          "refinement step %d: max rho = %.3e, %.2g times its rounding floor",
+                          steps, cur, over);
             if (!(cur < 0.5 * prev)) {
                 /* Stagnated at the rounding floor: keep this iterate (its
                  * bounds are computed for exactly what is returned). */
                 break;
             }
-            if (m == 0 || cur <= 4.0 * DBL_EPSILON * DBL_EPSILON) {
+            /* At the floor already: a further step cannot do better (it is
+             * a measured floor, so the bounds stay those of this iterate). */
+            if (m == 0 || cur <= 4.0 * DBL_EPSILON * DBL_EPSILON || over <= 4.0) {
                 break;
             }
             if (steps >= ctx->set.max_refine) {
@@ -382,9 +401,9 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             if ((st = ritz(Kc, Mc, &ws, info)) != FLEXINV_OK) {
                 goto done;
             }
-            if ((st = residual_norms(f, &ws)) != FLEXINV_OK) {
-            goto done;
-        }
+            if ((st = residual_norms(f, &ws, kdiag, floor)) != FLEXINV_OK) {
+                goto done;
+            }
             steps++;
         }
         out->steps = steps;
@@ -438,6 +457,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
         }
     }
 
+    flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "first-order corrections done");
     /* Bounds and reported values for the m wanted modes. */
     out->mu_max = 1.0 / ws.theta[0];
     flexinv_i_csc_absmatvec(Kc, ws.X, m, ws.T);
@@ -557,6 +577,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             out->tip_delta[j] = t >= 0 ? fabs(D[t + j * n]) : 0.0;
         }
     }
+    flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "per-mode bounds done");
     if ((st = perp_terms(ctx, f, &ws, m, plain, out, info)) != FLEXINV_OK) {
         goto done;
     }
@@ -570,6 +591,8 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
 done:
     flexinv_i_free(mem, D);
     flexinv_i_free(mem, dk);
+    flexinv_i_free(mem, floor);
+    flexinv_i_free(mem, kdiag);
     flexinv_i_free(mem, ws.X);
     flexinv_i_free(mem, ws.T);
     flexinv_i_free(mem, ws.KXh);

@@ -360,9 +360,31 @@ flexinv_status flexinv_i_csc_sub(flexinv_i_mem *mem, const flexinv_i_csc *A,
 void flexinv_i_csc_matvec(const flexinv_i_csc *A, const double *X, flexinv_int ldx,
                           flexinv_int k, double *Y, flexinv_int ldy)
 {
-    for (flexinv_int c = 0; c < k; c++) {
-        const double *x = X + c * ldx;
-        double *y = Y + c * ldy;
+    const size_t lx = (size_t)ldx, ly = (size_t)ldy;
+    flexinv_int c = 0;
+    /* Four columns per pass over A (same order of operations per column). */
+    for (; c + 4 <= k; c += 4) {
+        const double *x = X + (size_t)c * lx;
+        double *y = Y + (size_t)c * ly;
+        for (flexinv_int i = 0; i < A->n; i++) {
+            double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+            for (flexinv_int p = A->colptr[i]; p < A->colptr[i + 1]; p++) {
+                const double a = A->val[p];
+                const size_t j = (size_t)A->rowind[p];
+                s0 += a * x[j];
+                s1 += a * x[j + lx];
+                s2 += a * x[j + 2 * lx];
+                s3 += a * x[j + 3 * lx];
+            }
+            y[i] = s0;
+            y[i + ly] = s1;
+            y[i + 2 * ly] = s2;
+            y[i + 3 * ly] = s3;
+        }
+    }
+    for (; c < k; c++) {
+        const double *x = X + (size_t)c * lx;
+        double *y = Y + (size_t)c * ly;
         for (flexinv_int i = 0; i < A->n; i++) {
             double s = 0.0;
             for (flexinv_int p = A->colptr[i]; p < A->colptr[i + 1]; p++) {

@@ -45,11 +45,46 @@ HOT void flexinv_i_matvec_dd(const flexinv_i_csc *A, const double *X, flexinv_in
                          double *Ylo)
 {
     const flexinv_int n = A->n;
-    for (flexinv_int c = 0; c < k; c++) {
-        const double *x = X + (size_t)c * (size_t)n;
-        double *yh = Yhi + (size_t)c * (size_t)n;
-        double *yl = Ylo + (size_t)c * (size_t)n;
+    const size_t ld = (size_t)n;
+    flexinv_int c = 0;
+    /* Four columns per pass over A: a quarter of the matrix traffic and
+     * four independent TwoSum chains; each column's operations keep their
+     * order, so the result is the same as one column at a time. */
+    for (; c + 4 <= k; c += 4) {
+        const double *x = X + (size_t)c * ld;
+        double *yh = Yhi + (size_t)c * ld;
+        double *yl = Ylo + (size_t)c * ld;
         /* A is symmetric, so row i is column i: contiguous access. */
+        for (flexinv_int i = 0; i < n; i++) {
+            double s0 = 0.0, t0 = 0.0, s1 = 0.0, t1 = 0.0;
+            double s2 = 0.0, t2 = 0.0, s3 = 0.0, t3 = 0.0;
+            for (flexinv_int p = A->colptr[i]; p < A->colptr[i + 1]; p++) {
+                const double a = A->val[p];
+                const size_t j = (size_t)A->rowind[p];
+                double h, r, q;
+                two_prod(a, x[j], &h, &r);
+                two_sum(s0, h, &s0, &q);
+                t0 += q + r;
+                two_prod(a, x[j + ld], &h, &r);
+                two_sum(s1, h, &s1, &q);
+                t1 += q + r;
+                two_prod(a, x[j + 2 * ld], &h, &r);
+                two_sum(s2, h, &s2, &q);
+                t2 += q + r;
+                two_prod(a, x[j + 3 * ld], &h, &r);
+                two_sum(s3, h, &s3, &q);
+                t3 += q + r;
+            }
+            two_sum(s0, t0, &yh[i], &yl[i]);
+            two_sum(s1, t1, &yh[i + ld], &yl[i + ld]);
+            two_sum(s2, t2, &yh[i + 2 * ld], &yl[i + 2 * ld]);
+            two_sum(s3, t3, &yh[i + 3 * ld], &yl[i + 3 * ld]);
+        }
+    }
+    for (; c < k; c++) {
+        const double *x = X + (size_t)c * ld;
+        double *yh = Yhi + (size_t)c * ld;
+        double *yl = Ylo + (size_t)c * ld;
         for (flexinv_int i = 0; i < n; i++) {
             double s = 0.0, t = 0.0;
             for (flexinv_int p = A->colptr[i]; p < A->colptr[i + 1]; p++) {
