@@ -419,8 +419,9 @@ typedef struct flexinv_info {
     double cond_K_II;          /**< 1-norm condition estimate of the diagonally scaled K_II (what
                                     the factorization sees), 0 if not computed */
     double cond_M_II;          /**< 1-norm condition estimate of M_II (dense backend) or of its
-                                    diagonally scaled form (banded, sparse); Inf if singular,
-                                    0 if not computed */
+                                    diagonally scaled form (banded); Inf if singular, 0 if not
+                                    computed (sparse backend: it would take a second sparse
+                                    factorization) */
     double t_setup;            /**< s, validation, copies and R (create) */
     double t_factor;           /**< s, factorization of K_II (part of t_eigen) */
     double t_eigen;            /**< s, factorization, eigensolve and refinement */

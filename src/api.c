@@ -248,22 +248,31 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
     layout_result(ctx, &res, block, m, eigen);
 
     if (m > 0) {
-        /* Mode block: X, dd products (4), then per-mode figures (6 x m),
-         * M_ff, K_ff scratch. */
+        /* Per-mode figures (13 x m), M_ff, K_ff scratch. The n x m arrays
+         * (X and the dd products) come from the refinement, which hands
+         * over its own (no copy, no second n x m set), or for a caller
+         * basis are allocated here. */
         size_t nm = (size_t)n * (size_t)m;
-        scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(5 * nm + 13 * (size_t)m + 2 * (size_t)m * m), 1);
+        scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(13 * (size_t)m + 2 * (size_t)m * m), 1);
         tdof = (flexinv_int *)flexinv_i_alloc(mem, sizeof(flexinv_int) * (size_t)m);
         if (!scratch || !tdof) {
             st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %lld modes of %lld dofs",
                                 (long long)m, (long long)n);
             goto done;
         }
-        md.X = scratch;
-        md.KXhi = md.X + nm;
-        md.KXlo = md.KXhi + nm;
-        md.MXhi = md.KXlo + nm;
-        md.MXlo = md.MXhi + nm;
-        md.lambda = md.MXlo + nm;
+        if (!eigen) {
+            md.X = flexinv_i_alloc_mat(mem, n, m);
+            md.KXhi = flexinv_i_alloc_mat(mem, n, m);
+            md.KXlo = flexinv_i_alloc_mat(mem, n, m);
+            md.MXhi = flexinv_i_alloc_mat(mem, n, m);
+            md.MXlo = flexinv_i_alloc_mat(mem, n, m);
+            if (!md.X || !md.KXhi || !md.KXlo || !md.MXhi || !md.MXlo) {
+                st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %lld modes of %lld dofs",
+                                    (long long)m, (long long)n);
+                goto done;
+            }
+        }
+        md.lambda = scratch;
         md.rel_residual = md.lambda + m;
         md.lambda_bound = md.rel_residual + m;
         md.angle_bound = md.lambda_bound + m;
@@ -407,6 +416,11 @@ done:
     flexinv_i_factor_free(fac);
     flexinv_i_free(mem, scratch);
     flexinv_i_free(mem, tdof);
+    flexinv_i_free(mem, md.X);
+    flexinv_i_free(mem, md.KXhi);
+    flexinv_i_free(mem, md.KXlo);
+    flexinv_i_free(mem, md.MXhi);
+    flexinv_i_free(mem, md.MXlo);
     if (st != FLEXINV_OK) {
         flexinv_i_free(mem, block);
         info->peak_bytes = mem->peak;

@@ -122,15 +122,16 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
         return st;
     }
     flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "refined: %lld solves", (long long)f->solves);
-    /* Condition of M_II on the Lanczos paths: the same factorization of its
-     * diagonally scaled form (Inf when a massless dof leaves it singular). */
-    if (b != FLEXINV_BACKEND_DENSE) {
+    /* Condition of M_II on the banded path: the same O(n kd^2)
+     * factorization of its diagonally scaled form (Inf when a massless dof
+     * leaves it singular). On the sparse path it would cost a second
+     * sparse factorization, as much as the solve itself: not computed
+     * there (0). */
+    if (b == FLEXINV_BACKEND_BANDED) {
         flexinv_i_factor *fm = NULL;
         flexinv_info scratch;
         memset(&scratch, 0, sizeof scratch);
-        flexinv_status sm = b == FLEXINV_BACKEND_BANDED
-                                ? flexinv_i_factor_band(ctx, &ctx->Mii, kdm, &fm, &scratch)
-                                : flexinv_i_factor_sparse(ctx, &ctx->Mii, &fm, &scratch);
+        flexinv_status sm = flexinv_i_factor_band(ctx, &ctx->Mii, kdm, &fm, &scratch);
         if (sm == FLEXINV_E_NOMEM) {
             flexinv_i_factor_free(f);
             return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the condition of M_II");

@@ -16,9 +16,57 @@ typedef struct band_impl {
     double *AB; /* (kd + 1) x n */
 } band_impl;
 
+/* L y = b (trans 0) or L^T x = y (trans 1) in place for k columns, L in
+ * lower band storage. LAPACK's dtbtrs goes through dtbsv one column at a
+ * time, with a BLAS call per row: for the narrow bands of chains that call
+ * overhead is most of the time, so the substitution is written out here,
+ * four columns at a time (independent recurrences, one pass over L). */
+static void band_subst(const band_impl *b, flexinv_int n, double *V, flexinv_int k, int trans)
+{
+    const flexinv_int kd = b->kd, ld = kd + 1;
+    const double *AB = b->AB;
+    const size_t ln = (size_t)n;
+    flexinv_int c = 0;
+    for (; c < k; c += 4) {
+        const int w = k - c >= 4 ? 4 : (int)(k - c);
+        double *x = V + (size_t)c * ln;
+        if (!trans) {
+            for (flexinv_int j = 0; j < n; j++) {
+                const double *col = AB + (size_t)j * (size_t)ld;
+                const flexinv_int top = j + kd < n - 1 ? kd : n - 1 - j;
+                for (int q = 0; q < w; q++) {
+                    double *xq = x + (size_t)q * ln;
+                    const double y = xq[j] / col[0];
+                    xq[j] = y;
+                    for (flexinv_int i = 1; i <= top; i++) {
+                        xq[j + i] -= col[i] * y;
+                    }
+                }
+            }
+        } else {
+            for (flexinv_int j = n - 1; j >= 0; j--) {
+                const double *col = AB + (size_t)j * (size_t)ld;
+                const flexinv_int top = j + kd < n - 1 ? kd : n - 1 - j;
+                for (int q = 0; q < w; q++) {
+                    double *xq = x + (size_t)q * ln;
+                    double s = xq[j];
+                    for (flexinv_int i = 1; i <= top; i++) {
+                        s -= col[i] * xq[j + i];
+                    }
+                    xq[j] = s / col[0];
+                }
+            }
+        }
+    }
+}
+
 static flexinv_status band_solve(flexinv_i_factor *f, double *V, flexinv_int k, const char *trans)
 {
     const band_impl *b = (const band_impl *)f->impl;
+    if (b->kd <= 8) {
+        band_subst(b, f->n, V, k, trans[0] == 'T');
+        return FLEXINV_OK;
+    }
     lapack_int ln = (lapack_int)f->n, lkd = (lapack_int)b->kd, ldab = (lapack_int)(b->kd + 1);
     lapack_int nrhs = (lapack_int)k, linfo = 0;
     LAPACK_dtbtrs("L", trans, "N", &ln, &lkd, &nrhs, b->AB, &ldab, V, &ln, &linfo);

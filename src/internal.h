@@ -188,10 +188,12 @@ FLEXINV_HIDDEN int flexinv_i_cancelled(const flexinv_ctx *ctx);
 /* ---- eigen backends ------------------------------------------------------ */
 
 /* What a mode solver returns: m modes, mass-normalised, ascending lambda,
- * with scale-invariant accuracy figures. Arrays sized by the caller. */
+ * with scale-invariant accuracy figures. The per-mode arrays are sized by
+ * the caller; X and the four dd products are allocated by the refinement
+ * (n_i rows, at least m columns) and freed by the caller. */
 typedef struct flexinv_i_modes {
     flexinv_int m;
-    double *X;            /* n_i x m */
+    double *X;            /* n_i x m (leading dimension n_i) */
     double *lambda;       /* m, reported eigenvalues */
     double *KXhi, *KXlo;  /* n_i x m, K_II X in double-double */
     double *MXhi, *MXlo;  /* n_i x m, M_II X in double-double */

@@ -217,12 +217,7 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
      * pencil, so their errors may lie along the other modes too: the
      * whole K^-1 applies (no projection). */
     const flexinv_int n = w->n, k = plain ? 0 : w->k, r = ctx->r;
-    double *V = flexinv_i_alloc_mat(&ctx->mem, n, 2);
     flexinv_status st = FLEXINV_OK;
-    if (!V) {
-        st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the error bounds");
-        goto out;
-    }
     /* Rounding: of the stored vector (twice, with the normalisation) and
      * of the coordinates' offsets in R, both through |M| |R|. */
     for (flexinv_int j = 0; j < m; j++) {
@@ -244,7 +239,7 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
     if (r > 0) {
         double s = 0.0;
         for (flexinv_int a = 0; a < r; a++) {
-            double *vh = V, *vl = V + n;
+            double *vh = w->Rs, *vl = w->T; /* scratch, free by now */
             memcpy(vh, ctx->MR_i + a * n, sizeof(double) * (size_t)n);
             memcpy(vl, ctx->MR_i_lo + a * n, sizeof(double) * (size_t)n);
             for (flexinv_int l = 0; l < k; l++) {
@@ -265,33 +260,56 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
         }
         out->zperp = sqrt(s);
     }
-    /* (K_perp^-1)_tt at each mode's normalisation dof, the same way. */
-    double *eh = V, *el = V + n;
-    for (flexinv_int j = 0; j < m; j++) {
-        flexinv_int t = flexinv_i_norm_dof(ctx, w->X + j * n);
-        out->kperp_tt[j] = 0.0;
-        if (t < 0) {
-            continue;
-        }
-        memset(eh, 0, sizeof(double) * 2 * (size_t)n);
-        eh[t] = 1.0;
-        for (flexinv_int l = 0; l < k; l++) {
-            flexinv_i_axpy_dd(n, w->X[t + l * n], 0.0, w->MXh + l * n, w->MXl + l * n, eh, el);
-        }
-        for (flexinv_int i = 0; i < n; i++) {
-            eh[i] += el[i];
-        }
-        if ((st = f->ops->half(f, eh, 1)) != FLEXINV_OK) {
+    /* (K_perp^-1)_tt at each mode's normalisation dof, the same way, for
+     * all m at once in the scratch T (hi) and Rs (lo), free by now: row
+     * blocks keep the products M X in cache, and one block solve follows.
+     * Per entry the operations are those of one column at a time. */
+    {
+        double *eh = w->Rs, *el = w->T;
+        flexinv_int *tt = (flexinv_int *)flexinv_i_alloc(&ctx->mem, sizeof(flexinv_int) *
+                                                                        (size_t)(m > 0 ? m : 1));
+        if (!tt) {
+            st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the error bounds");
             goto out;
         }
-        double s = 0.0;
-        for (flexinv_int i = 0; i < n; i++) {
-            s += eh[i] * eh[i];
+        memset(eh, 0, sizeof(double) * (size_t)n * (size_t)m);
+        memset(el, 0, sizeof(double) * (size_t)n * (size_t)m);
+        for (flexinv_int j = 0; j < m; j++) {
+            tt[j] = flexinv_i_norm_dof(ctx, w->X + j * n);
+            if (tt[j] >= 0) {
+                eh[tt[j] + j * n] = 1.0;
+            }
         }
-        out->kperp_tt[j] = s;
+        const flexinv_int blk = 512;
+        for (flexinv_int i0 = 0; i0 < n; i0 += blk) {
+            const flexinv_int len = n - i0 < blk ? n - i0 : blk;
+            for (flexinv_int j = 0; j < m; j++) {
+                if (tt[j] < 0) {
+                    continue;
+                }
+                for (flexinv_int l = 0; l < k; l++) {
+                    flexinv_i_axpy_dd(len, w->X[tt[j] + l * n], 0.0, w->MXh + l * n + i0,
+                                      w->MXl + l * n + i0, eh + j * n + i0, el + j * n + i0);
+                }
+            }
+        }
+        for (size_t i = 0; i < (size_t)n * (size_t)m; i++) {
+            eh[i] += el[i];
+        }
+        if (m > 0 && (st = f->ops->half(f, eh, m)) != FLEXINV_OK) {
+            flexinv_i_free(&ctx->mem, tt);
+            goto out;
+        }
+        for (flexinv_int j = 0; j < m; j++) {
+            double s = 0.0;
+            for (flexinv_int i = 0; tt[j] >= 0 && i < n; i++) {
+                s += eh[i + j * n] * eh[i + j * n];
+            }
+            out->kperp_tt[j] = s;
+        }
+        flexinv_i_free(&ctx->mem, tt);
     }
 out:
-    flexinv_i_free(&ctx->mem, V);
     return st;
 }
 
@@ -581,11 +599,13 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     if ((st = perp_terms(ctx, f, &ws, m, plain, out, info)) != FLEXINV_OK) {
         goto done;
     }
-    memcpy(out->X, ws.X, sizeof(double) * (size_t)n * (size_t)m);
-    memcpy(out->KXhi, ws.KXh, sizeof(double) * (size_t)n * (size_t)m);
-    memcpy(out->KXlo, ws.KXl, sizeof(double) * (size_t)n * (size_t)m);
-    memcpy(out->MXhi, ws.MXh, sizeof(double) * (size_t)n * (size_t)m);
-    memcpy(out->MXlo, ws.MXl, sizeof(double) * (size_t)n * (size_t)m);
+    /* Hand the arrays over: the first m columns are the wanted modes. */
+    out->X = ws.X;
+    out->KXhi = ws.KXh;
+    out->KXlo = ws.KXl;
+    out->MXhi = ws.MXh;
+    out->MXlo = ws.MXl;
+    ws.X = ws.KXh = ws.KXl = ws.MXh = ws.MXl = NULL;
     out->m = m;
 
 done:
