@@ -320,9 +320,11 @@ static int run(const char *dir, int m, int backend)
     const flexinv_result *r = flexinv_get_result(ctx);
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
-    printf("time %.4f setup %.4f factor %.4f eigen %.4f products %.4f rss_mb %.1f "
+    printf("time %.4f setup %.4f factor %.4f eigen %.4f compute %.4f one_solve %.3g "
+           "lower %.4f products %.4f rss_mb %.1f "
            "peak_mb %.1f factor_mb %.1f backend %d solves %lld bound %.3g omega",
-           info.t_total, info.t_setup, info.t_factor, info.t_eigen, info.t_products,
+           info.t_total, info.t_setup, info.t_factor, info.t_eigen, info.t_compute,
+           info.t_one_solve, info.t_factor + 2.0 * m * info.t_one_solve, info.t_products,
            ru.ru_maxrss / 1024.0, info.peak_bytes / 1e6, info.factor_bytes / 1e6,
            info.backend_used, (long long)info.n_solves, info.max_rel_lambda_bound);
     for (int j = 0; j < m; j++) {

@@ -429,6 +429,10 @@ typedef struct flexinv_info {
     double t_diagnostics;      /**< s, residuals and bounds */
     double t_compute;          /**< s, the whole compute call */
     double t_total;            /**< s, t_setup + t_compute */
+    double t_solves;           /**< s, in triangular solves with the factor of K_II (part of
+                                    t_eigen) */
+    double t_one_solve;        /**< s, measured mean time of K_II^-1 v for one vector; the
+                                    eigensolve's lower bound is t_factor + 2 m t_one_solve */
     size_t peak_bytes;         /**< peak bytes held through the allocator by this context */
     flexinv_int backend_code;  /**< raw LAPACK INFO of a failed backend call, else 0 */
     char message[160];         /**< one line naming the culprit on failure; empty on success */

@@ -413,6 +413,10 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
     }
 
 done:
+    if (fac) {
+        info->t_solves = fac->t_half + fac->t_half_t;
+        info->t_one_solve = flexinv_i_one_solve(fac);
+    }
     flexinv_i_factor_free(fac);
     flexinv_i_free(mem, scratch);
     flexinv_i_free(mem, tdof);

@@ -117,6 +117,8 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
     }
     flexinv_i_free(&ctx->mem, plain_lambda);
     info->n_solves = f->solves;
+    info->t_solves = f->t_half + f->t_half_t;
+    info->t_one_solve = flexinv_i_one_solve(f);
     if (st != FLEXINV_OK) {
         flexinv_i_factor_free(f);
         return st;

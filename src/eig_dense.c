@@ -121,7 +121,7 @@ flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_factor *f, flex
             }
         }
         k = finite;
-        if ((st = f->ops->half_t(f, Z, k)) != FLEXINV_OK) {
+        if ((st = flexinv_i_half_t(f, Z, k)) != FLEXINV_OK) {
             goto done;
         }
     } else {

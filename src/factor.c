@@ -62,6 +62,30 @@ void flexinv_i_factor_free(flexinv_i_factor *f)
     flexinv_i_free(f->mem, f);
 }
 
+flexinv_status flexinv_i_half(flexinv_i_factor *f, double *V, flexinv_int k)
+{
+    double t0 = flexinv_i_now();
+    flexinv_status st = f->ops->half(f, V, k);
+    f->t_half += flexinv_i_now() - t0;
+    f->n_half += k;
+    return st;
+}
+
+flexinv_status flexinv_i_half_t(flexinv_i_factor *f, double *V, flexinv_int k)
+{
+    double t0 = flexinv_i_now();
+    flexinv_status st = f->ops->half_t(f, V, k);
+    f->t_half_t += flexinv_i_now() - t0;
+    f->n_half_t += k;
+    return st;
+}
+
+double flexinv_i_one_solve(const flexinv_i_factor *f)
+{
+    return (f->n_half > 0 ? f->t_half / (double)f->n_half : 0.0) +
+           (f->n_half_t > 0 ? f->t_half_t / (double)f->n_half_t : 0.0);
+}
+
 flexinv_status flexinv_i_factor_new(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
                                     flexinv_i_factor **out, flexinv_info *info)
 {
@@ -102,7 +126,7 @@ flexinv_status flexinv_i_kinv_quad(flexinv_i_factor *f, const double *V, flexinv
         return FLEXINV_E_NOMEM;
     }
     memcpy(W, V, sizeof(double) * (size_t)f->n * (size_t)k);
-    flexinv_status st = f->ops->half(f, W, k);
+    flexinv_status st = flexinv_i_half(f, W, k);
     double s = 0.0;
     for (size_t i = 0; i < (size_t)f->n * (size_t)k; i++) {
         s += W[i] * W[i];
@@ -244,8 +268,8 @@ flexinv_status flexinv_i_factor_cond(flexinv_i_factor *f, double anorm)
                 x[i] /= f->S[i];
             }
             flexinv_int solves = f->solves;
-            if ((st = f->ops->half(f, x, 1)) != FLEXINV_OK ||
-                (st = f->ops->half_t(f, x, 1)) != FLEXINV_OK) {
+            if ((st = flexinv_i_half(f, x, 1)) != FLEXINV_OK ||
+                (st = flexinv_i_half_t(f, x, 1)) != FLEXINV_OK) {
                 break;
             }
             f->solves = solves; /* diagnostics, not part of the eigensolve count */

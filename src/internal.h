@@ -239,7 +239,17 @@ struct flexinv_i_factor {
     flexinv_int nnz; /* entries of the factor */
     int backend;  /* flexinv_backend */
     flexinv_int solves; /* vectors solved with, counted by half_t */
+    /* Measured through flexinv_i_half / flexinv_i_half_t: vectors and
+     * seconds of each half (with the condition estimate's). */
+    flexinv_int n_half, n_half_t;
+    double t_half, t_half_t;
 };
+
+/* f->ops->half and half_t, timed and counted. */
+FLEXINV_HIDDEN flexinv_status flexinv_i_half(flexinv_i_factor *f, double *V, flexinv_int k);
+FLEXINV_HIDDEN flexinv_status flexinv_i_half_t(flexinv_i_factor *f, double *V, flexinv_int k);
+/* Mean seconds of one vector's K_II^-1 v (both halves), as measured. */
+FLEXINV_HIDDEN double flexinv_i_one_solve(const flexinv_i_factor *f);
 
 FLEXINV_HIDDEN void flexinv_i_factor_free(flexinv_i_factor *f);
 /* Common setup: allocates f and S from diag(K_II) (UNDERCONSTRAINED when a

@@ -38,12 +38,12 @@ static flexinv_status apply_op(flexinv_ctx *ctx, flexinv_i_factor *f, const doub
                                double *out)
 {
     memcpy(t, v, sizeof(double) * (size_t)f->n);
-    flexinv_status st = f->ops->half_t(f, t, 1);
+    flexinv_status st = flexinv_i_half_t(f, t, 1);
     if (st != FLEXINV_OK) {
         return st;
     }
     flexinv_i_csc_matvec(&ctx->Mii, t, f->n, 1, out, f->n);
-    return f->ops->half(f, out, 1);
+    return flexinv_i_half(f, out, 1);
 }
 
 static double nrm2(flexinv_int n, const double *x)
@@ -161,11 +161,13 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
                 goto done;
             }
             /* Residual of Ritz pair i: |beta_last * z_last,i|, relative to mu. */
+            /* The wanted m to tol; the guards, which only speed up the
+             * refinement and bound the gaps, to sqrt(tol). */
             int converged = 1;
             for (flexinv_int c = 0; c < k && converged; c++) {
                 flexinv_int col = nsteps - 1 - c;
                 double res = fabs(beta[nsteps - 1] * Z[(nsteps - 1) + col * nsteps]);
-                converged = res <= tol * fabs(d[col]);
+                converged = res <= (c < m ? tol : sqrt(tol)) * fabs(d[col]);
             }
             if (converged || nsteps == n) {
                 break;
@@ -211,7 +213,7 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
     }
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)k, (int)nsteps, 1.0, V,
                 (int)n, Zk, (int)nsteps, 0.0, Y, (int)n);
-    if ((st = f->ops->half_t(f, Y, k)) != FLEXINV_OK) {
+    if ((st = flexinv_i_half_t(f, Y, k)) != FLEXINV_OK) {
         goto done;
     }
     info->lanczos_steps = (int)nsteps;

@@ -187,7 +187,7 @@ static flexinv_status residual_norms(flexinv_i_factor *f, refine_ws *w, const do
                                      double *floor)
 {
     const flexinv_int n = w->n;
-    flexinv_status st = f->ops->half(f, w->Rs, w->k);
+    flexinv_status st = flexinv_i_half(f, w->Rs, w->k);
     for (flexinv_int j = 0; j < w->k; j++) {
         double s = 0.0, d = 0.0;
         for (flexinv_int i = 0; i < n; i++) {
@@ -251,7 +251,7 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
             for (flexinv_int i = 0; i < n; i++) {
                 vh[i] += vl[i];
             }
-            if ((st = f->ops->half(f, vh, 1)) != FLEXINV_OK) {
+            if ((st = flexinv_i_half(f, vh, 1)) != FLEXINV_OK) {
                 goto out;
             }
             for (flexinv_int i = 0; i < n; i++) {
@@ -296,7 +296,7 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
         for (size_t i = 0; i < (size_t)n * (size_t)m; i++) {
             eh[i] += el[i];
         }
-        if (m > 0 && (st = f->ops->half(f, eh, m)) != FLEXINV_OK) {
+        if (m > 0 && (st = flexinv_i_half(f, eh, m)) != FLEXINV_OK) {
             flexinv_i_free(&ctx->mem, tt);
             goto out;
         }
@@ -397,7 +397,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             }
             /* At the floor already: a further step cannot do better (it is
              * a measured floor, so the bounds stay those of this iterate). */
-            if (m == 0 || cur <= 4.0 * DBL_EPSILON * DBL_EPSILON || over <= 4.0) {
+            if (m == 0 || cur <= 4.0 * DBL_EPSILON * DBL_EPSILON || over <= 8.0) {
                 break;
             }
             if (steps >= ctx->set.max_refine) {
@@ -410,7 +410,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             }
             prev = cur;
             /* Rs holds L^-1 S r; finish the solve and correct. */
-            if ((st = f->ops->half_t(f, ws.Rs, k)) != FLEXINV_OK) {
+            if ((st = flexinv_i_half_t(f, ws.Rs, k)) != FLEXINV_OK) {
                 goto done;
             }
             for (size_t i = 0; i < (size_t)n * (size_t)k; i++) {
@@ -460,7 +460,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
             goto done;
         }
         memcpy(D, ws.Rs, sizeof(double) * (size_t)n * (size_t)m);
-        if ((st = f->ops->half_t(f, D, m)) != FLEXINV_OK) {
+        if ((st = flexinv_i_half_t(f, D, m)) != FLEXINV_OK) {
             goto done;
         }
         /* Only the part beyond the computed span is first order: inside
