@@ -7,15 +7,22 @@ cd "$(dirname "$0")/.."
 if ! /usr/bin/python3 -c "import scipy" 2>/dev/null; then
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-scipy >/dev/null
 fi
-cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build-bench -j2 --target bench_models >/dev/null
-B=build-bench/bench/bench_models
+if [ -n "${FLEXINV_BENCH_BIN:-}" ]; then
+  B=$FLEXINV_BENCH_BIN   # an existing build of bench_models
+else
+  cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build build-bench -j2 --target bench_models >/dev/null
+  B=build-bench/bench/bench_models
+fi
+export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1}
 W=${BENCH_DIR:-/tmp/flexinv-bench}
 LIMIT=${SCIPY_LIMIT:-300}
 mkdir -p "$W"
-cases=("rod 10000" "rod 100000" "rod 1000000" "brick 12 6 6" "brick 24 8 8" "brick 40 12 12" "brick 60 16 16")
+cases=("rod 10000" "rod 100000" "rod 1000000" "rod 10000000" "brick 12 6 6" "brick 24 8 8"
+       "brick 40 12 12" "brick 60 16 16" "brick 80 20 20" "brick 100 30 30")
 [ "${1:-}" = quick ] && cases=("rod 10000" "rod 100000" "brick 12 6 6" "brick 24 8 8")
-printf "%-18s %8s %3s %10s %9s %10s %9s %8s %11s %11s %9s\n" model dofs m "flexinv s" "MB" "scipy s" "MB" ratio "err flexinv" "err scipy" "bound"
+printf "%-16s %8s %3s %9s %8s %10s %8s %6s %10s %10s %8s %8s %8s %6s\n" model dofs m "flexinv s" "MB" \
+  "scipy s" "MB" ratio "err fx" "err scipy" "bound" "compute" "lower" "c/low"
 for c in "${cases[@]}"; do
   set -- $c
   name=$(echo "$c" | tr ' ' '_'); d="$W/$name"; mkdir -p "$d"
@@ -39,6 +46,7 @@ else:
     s = dict(zip(sc[0:4:2], sc[1:4:2])); som = [float(x) for x in sc[5:5 + m]]
     es = "%.2e" % max(abs(a / b - 1) for a, b in zip(som, ref))
     st, sm, rat = "%.3f" % float(s["time"]), s["rss_mb"], "%.1f" % (float(s["time"]) / float(f["time"]))
-print("%-18s %8d %3d %10.3f %9s %10s %9s %8s %11s %11s %9s" % (c, dofs[kind](args), m, float(f["time"]), f["rss_mb"], st, sm, rat, "%.2e" % ef if kind == "rod" else "ref", es, f["bound"]))
+lo = float(f["lower"])
+print("%-16s %8d %3d %9.3f %8s %10s %8s %6s %10s %10s %8s %8.3f %8.3f %6.1f" % (c, dofs[kind](args), m, float(f["time"]), f["rss_mb"], st, sm, rat, "%.2e" % ef if kind == "rod" else "ref", es, f["bound"], float(f["compute"]), lo, float(f["compute"]) / lo))
 PY
 done
