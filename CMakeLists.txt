@@ -148,6 +148,54 @@ file(RELATIVE_PATH FLEXINV_PC_RELPREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
 configure_file(cmake/flexinv.pc.in ${CMAKE_CURRENT_BINARY_DIR}/flexinv.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flexinv.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
+# ---- optional distributed backend: SLEPc + PETSc (MUMPS) on MPI -----------
+# The library flexinv_mpi = the core + src/mpi (flexinv_compute_mpi), header
+# include/flexinv_mpi.h. Off unless asked; the core and flexinv.h never see MPI.
+option(FLEXINV_WITH_SLEPC "Distributed backend: SLEPc eigensolver on PETSc/MPI (library flexinv_mpi)" OFF)
+message(STATUS "flexinv: FLEXINV_WITH_SLEPC = ${FLEXINV_WITH_SLEPC}")
+if(FLEXINV_WITH_SLEPC)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(FLEXINV_SLEPC IMPORTED_TARGET SLEPc)
+  find_package(MPI COMPONENTS C)
+  if(NOT FLEXINV_SLEPC_FOUND OR NOT MPI_C_FOUND)
+    message(FATAL_ERROR "FLEXINV_WITH_SLEPC=ON needs SLEPc and PETSc (pkg-config SLEPc) and MPI "
+                        "(Debian: apt-get install petsc-dev slepc-dev)")
+  endif()
+  message(STATUS "flexinv: SLEPc ${FLEXINV_SLEPC_VERSION}, MPI ${MPI_C_VERSION}, mpiexec ${MPIEXEC_EXECUTABLE}")
+  set(FLEXINV_MPI_SOURCES src/mpi/mpi_api.c src/mpi/mpi_dist.c src/mpi/mpi_xprec.c
+      src/mpi/mpi_slepc.c src/mpi/mpi_refine.c src/mpi/mpi_result.c)
+  set_source_files_properties(src/mpi/mpi_xprec.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+  # Static: the distributed part on top of the static core.
+  add_library(flexinv_mpi_static STATIC ${FLEXINV_MPI_SOURCES})
+  set_target_properties(flexinv_mpi_static PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON
+    C_EXTENSIONS OFF C_VISIBILITY_PRESET hidden OUTPUT_NAME flexinv_mpi)
+  target_include_directories(flexinv_mpi_static PRIVATE ${FLEXINV_LAPACK_H} ${FLEXINV_CBLAS_H})
+  target_compile_definitions(flexinv_mpi_static PRIVATE FLEXINV_BUILDING)
+  target_link_libraries(flexinv_mpi_static PUBLIC flexinv_static MPI::MPI_C
+                        PRIVATE PkgConfig::FLEXINV_SLEPC)
+  flexinv_target_flags(flexinv_mpi_static)
+  # Shared: self-contained (the core's sources built in), exporting the core
+  # API and flexinv_mpi.h's; link it instead of libflexinv.
+  if(BUILD_SHARED_LIBS)
+    flexinv_add_library(flexinv_mpi SHARED)
+    target_sources(flexinv_mpi PRIVATE ${FLEXINV_MPI_SOURCES})
+    set_target_properties(flexinv_mpi PROPERTIES OUTPUT_NAME flexinv_mpi)
+    target_link_libraries(flexinv_mpi PUBLIC MPI::MPI_C PRIVATE PkgConfig::FLEXINV_SLEPC)
+  else()
+    add_library(flexinv_mpi ALIAS flexinv_mpi_static)
+  endif()
+  add_library(flexinv::flexinv_mpi ALIAS flexinv_mpi)
+  set(FLEXINV_MPI_INSTALL flexinv_mpi_static)
+  if(BUILD_SHARED_LIBS)
+    list(APPEND FLEXINV_MPI_INSTALL flexinv_mpi)
+  endif()
+  install(TARGETS ${FLEXINV_MPI_INSTALL}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(FILES include/flexinv_mpi.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endif()
+
 if(FLEXINV_BUILD_EXAMPLES)
   add_subdirectory(examples)
   add_subdirectory(bench)

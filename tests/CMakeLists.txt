@@ -11,6 +11,11 @@ foreach(src ${FLEXINV_TEST_SOURCES})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
+# The distributed backend (FLEXINV_WITH_SLEPC): tests under mpiexec, 1-3 ranks.
+if(FLEXINV_WITH_SLEPC)
+  add_subdirectory(mpi)
+endif()
+
 # The examples run as smoke tests.
 if(FLEXINV_BUILD_EXAMPLES)
   add_test(NAME example_rod COMMAND rod)

@@ -1,0 +1,41 @@
+# Tests of the distributed backend (FLEXINV_WITH_SLEPC=ON), each case under
+# mpiexec with 1, 2 and 3 ranks, then the three runs' outputs against each
+# other. Open MPI refuses root without --allow-run-as-root and more ranks
+# than cores without --oversubscribe; both are added when mpiexec is Open MPI.
+add_executable(test_mpi test_mpi.c)
+set_target_properties(test_mpi PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+target_include_directories(test_mpi PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
+target_link_libraries(test_mpi PRIVATE flexinv::flexinv_mpi m)
+flexinv_target_flags(test_mpi)
+
+execute_process(COMMAND ${MPIEXEC_EXECUTABLE} --version OUTPUT_VARIABLE flexinv_mpiexec_version
+                ERROR_QUIET)
+set(FLEXINV_MPIEXEC_FLAGS "")
+if(flexinv_mpiexec_version MATCHES "Open MPI|OpenRTE")
+  set(FLEXINV_MPIEXEC_FLAGS --allow-run-as-root --oversubscribe)
+endif()
+# One BLAS thread per rank: the ranks already share the cores.
+set(flexinv_mpi_env "OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+
+foreach(case rod stiff solid)
+  set(outs "")
+  foreach(np 1 2 3)
+    set(out ${CMAKE_CURRENT_BINARY_DIR}/${case}_np${np}.txt)
+    add_test(NAME mpi_${case}_np${np}
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${FLEXINV_MPIEXEC_FLAGS}
+              ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_mpi> ${case} ${out} ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(mpi_${case}_np${np} PROPERTIES FIXTURES_SETUP mpi_${case}
+      PROCESSORS ${np} ENVIRONMENT "${flexinv_mpi_env}" TIMEOUT 600)
+    list(APPEND outs ${out})
+  endforeach()
+  add_test(NAME mpi_${case}_ranks COMMAND test_mpi compare ${outs})
+  set_tests_properties(mpi_${case}_ranks PROPERTIES FIXTURES_REQUIRED mpi_${case})
+endforeach()
+
+foreach(np 1 2)
+  add_test(NAME mpi_errors_np${np}
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${FLEXINV_MPIEXEC_FLAGS}
+            ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_mpi> errors ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(mpi_errors_np${np} PROPERTIES PROCESSORS ${np}
+    ENVIRONMENT "${flexinv_mpi_env}" TIMEOUT 300)
+endforeach()
