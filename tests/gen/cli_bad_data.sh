@@ -60,3 +60,57 @@ w nodes_empty.csv 'id,x,y,z\n\n'
 w nodes_blank_id.csv 'id,x,y,z\n1,0,0,0\n ,1,0,0\n3,2,0,0\n4,3,0,0\n'
 w nodes_space_id.csv 'id,x,y,z\n1,0,0,0\nnode 2,1,0,0\n3,2,0,0\n4,3,0,0\n'
 w nodes_five.csv  'id,x,y,z\n1,0,0,0\n2,1,0,0\n3,2,0,0\n4,3,0,0\n5,4,0,0\n'
+
+# CalculiX jobs bad/ccx_*: the cube of tests/data/cli/ccx with one fault
+# each. Only the files the reader gets to are written (it reads JOB.inp,
+# JOB.dof, JOB.mas, JOB.sti in that order and stops at the first error).
+c=tests/data/cli/ccx
+rm -f "$d"/ccx_*
+cx() { # job name, then the extensions to copy from the cube
+  j=$1; shift
+  for x in "$@"; do cp "$c/cube.$x" "$d/ccx_$j.$x"; done
+}
+ed_() { # job.ext, sed script
+  sed "$2" "$d/ccx_$1" > "$d/ccx_$1.new" && mv "$d/ccx_$1.new" "$d/ccx_$1"
+}
+# JOB.inp: keywords, node lines, includes.
+cx keyword inp;       ed_ keyword.inp 's/^\*NODE, NSET=NALL$/*NODES, NSET=NALL/'
+cx dup_node inp;      ed_ dup_node.inp '4a\
+2, 5., 5., 5.'
+cx node_nan inp;      ed_ node_nan.inp 's/^3, 1., 1., 0.$/3, 1., nan, 0./'
+cx node_huge inp;     ed_ node_huge.inp 's/^4, 0., 1., 0.$/4, 0., 1., 1e999/'
+cx node_fields inp;   ed_ node_fields.inp 's/^5, 0., 0., 1.$/5, 0., 0., 1., 7./'
+cx node_id inp;       ed_ node_id.inp 's/^6, 1., 0., 1.$/x6, 1., 0., 1./'
+cx node_zero inp;     ed_ node_zero.inp 's/^1, 0., 0., 0.$/0, 0., 0., 0./'
+cx system inp;        ed_ system.inp 's/^\*NODE, NSET=NALL$/*NODE, NSET=NALL, SYSTEM=C/'
+cx node_input inp;    ed_ node_input.inp 's/^\*NODE, NSET=NALL$/*NODE, NSET=NALL, INPUT=nodes.txt/'
+cx include_none inp;  ed_ include_none.inp '3i\
+*INCLUDE'
+cx include_missing inp; ed_ include_missing.inp '3i\
+*INCLUDE, INPUT=nothere.inc'
+cx include_loop inp;  ed_ include_loop.inp '3i\
+*INCLUDE, INPUT=ccx_include_loop.inp'
+printf '** nothing but a comment\n' > "$d/ccx_empty_inp.inp"
+# JOB.dof: equation list.
+cx dof_format inp dof; ed_ dof_format.dof 's/^1\.1$/1,1/'
+cx dof_text inp dof;   ed_ dof_text.dof 's/^2\.1$/a.1/'
+cx dof_dup inp dof;    ed_ dof_dup.dof 's/^1\.3$/1.1/'
+cx dof_dir0 inp dof;   ed_ dof_dir0.dof 's/^3\.2$/3.0/'
+cx dof_trunc inp dof;  head -n 10 "$c/cube.dof" > "$d/ccx_dof_trunc.dof"
+cx dof_empty inp;      : > "$d/ccx_dof_empty.dof"
+# JOB.mas and JOB.sti: entries.
+cx mas_nan inp dof mas;      ed_ mas_nan.mas '5s/ [^ ]*$/ nan/'
+cx mas_text inp dof mas;     ed_ mas_text.mas '7s/ [^ ]*$/ 1.0e-9kg/'
+cx mas_overflow inp dof mas; ed_ mas_overflow.mas '1a\
+1 1 1.7e308\
+1 1 1.7e308'
+cx mas_binary inp dof mas;   printf '1 1 \0001.0\n' >> "$d/ccx_mas_binary.mas"
+cx mas_empty inp dof sti;    : > "$d/ccx_mas_empty.mas"
+cx sti_range inp dof mas sti; printf '25 25 1.0\n' >> "$d/ccx_sti_range.sti"
+cx sti_zero inp dof mas sti;  ed_ sti_zero.sti '2s/^1 2/0 2/'
+cx sti_index inp dof mas sti; ed_ sti_index.sti '3s/^2 2/2 x/'
+cx sti_fields inp dof mas sti; ed_ sti_fields.sti '4s/ [^ ]*$//'
+cx sti_both inp dof mas sti;  printf '2 1 1.0\n' >> "$d/ccx_sti_both.sti"
+cx sti_trunc inp dof mas;     head -c 3000 "$c/cube.sti" > "$d/ccx_sti_trunc.sti"
+# A coordinate basis that declares more columns than entries (3 interior dofs).
+w basis_cols.mtx  '%%%%MatrixMarket matrix coordinate real general\n3 3 2\n1 1 1\n2 2 1\n'

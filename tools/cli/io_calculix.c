@@ -8,8 +8,10 @@
  *
  * What ccx 2.20 writes (checked by running it, see the README):
  * - JOB.sti and JOB.mas: one entry "i j value" a line, 1-based equation
- *   numbers, upper triangle (i <= j) including the diagonal, 14
- *   significant digits, no header;
+ *   numbers, upper triangle (i <= j) column by column, each column's
+ *   diagonal last and written even when zero, 14 significant digits, no
+ *   header (so a file without the diagonal of every equation is
+ *   truncated, and is refused);
  * - JOB.dof: one line "node.direction" per equation, in equation order
  *   (direction 1, 2, 3 = x, y, z); nodes not attached to any element have
  *   no equations, and dofs fixed by *BOUNDARY (or eliminated by MPCs) are
@@ -160,7 +162,7 @@ static int parse_ccx_real(char *tok, double *v, const char **why)
     return cli_parse_double(tok, v, why);
 }
 
-static int read_inp(const char *path, int depth, inp_state *st, cli_err *e);
+static int read_inp(const char *path, const char *from, int depth, inp_state *st, cli_err *e);
 
 static int node_line(const char *path, const cli_lines *lr, char *line, inp_state *st,
                      cli_err *e)
@@ -232,14 +234,19 @@ static char *include_path(const char *from, const char *name)
     return concat(name, "");
 }
 
-static int read_inp(const char *path, int depth, inp_state *st, cli_err *e)
+/* from: "file:line" of the *INCLUDE that names path, NULL for JOB.inp;
+ * a file that cannot be opened is reported there. */
+static int read_inp(const char *path, const char *from, int depth, inp_state *st, cli_err *e)
 {
     if (depth > 8) {
-        return cli_fail(e, CLI_E_INPUT, "%s: *INCLUDE nested deeper than 8 levels", path);
+        return cli_fail(e, CLI_E_INPUT, "%s: *INCLUDE of %s nested deeper than 8 levels", from,
+                        path);
     }
     cli_lines lr;
-    if (cli_lines_open(&lr, path, e)) {
-        return e->code;
+    cli_err oe = {0, ""};
+    if (cli_lines_open(&lr, path, &oe)) {
+        return from ? cli_fail(e, oe.code, "%s: *INCLUDE: %s", from, oe.msg)
+                    : cli_fail(e, oe.code, "%s", oe.msg);
     }
     char *line;
     int rc;
@@ -290,7 +297,9 @@ static int read_inp(const char *path, int depth, inp_state *st, cli_err *e)
                 rc = cli_fail(e, CLI_E_INPUT, "%s: out of memory", path);
                 break;
             }
-            rc = read_inp(ip, depth + 1, st, e);
+            char from_here[600];
+            snprintf(from_here, sizeof from_here, "%s:%lld", path, (long long)lr.line);
+            rc = read_inp(ip, from_here, depth + 1, st, e);
             free(ip);
             if (rc) {
                 break;
@@ -331,11 +340,19 @@ static int read_inp(const char *path, int depth, inp_state *st, cli_err *e)
 
 /* ---- JOB.sti / JOB.mas ------------------------------------------------------ */
 
+/* ccx writes each column's entries above the diagonal, then the diagonal
+ * itself (zero or not), for every equation; a file that ends without some
+ * diagonal entry was cut short. */
 static int read_triplets(const char *path, int64_t neq, const int64_t *dof_of_eq,
                          cli_tripvec *tv, cli_err *e)
 {
+    unsigned char *diag = (unsigned char *)calloc((size_t)neq, 1);
+    if (!diag) {
+        return cli_fail(e, CLI_E_INPUT, "%s: out of memory", path);
+    }
     cli_lines lr;
     if (cli_lines_open(&lr, path, e)) {
+        free(diag);
         return e->code;
     }
     char *line;
@@ -390,6 +407,9 @@ static int read_triplets(const char *path, int64_t neq, const int64_t *dof_of_eq
                 break;
             }
         }
+        if (ij[0] == ij[1]) {
+            diag[ij[0] - 1] = 1;
+        }
         if (v == 0.0) {
             continue;
         }
@@ -399,6 +419,18 @@ static int read_triplets(const char *path, int64_t neq, const int64_t *dof_of_eq
             break;
         }
     }
+    for (int64_t k = 0; rc == 0 && k < neq; k++) {
+        if (!diag[k] && lr.line == 0) {
+            rc = cli_fail(e, CLI_E_INPUT, "%s: empty file, but the .dof file lists %lld equations",
+                          path, (long long)neq);
+        } else if (!diag[k]) {
+            rc = cli_fail(e, CLI_E_INPUT,
+                          "%s:%lld: the file ends without the diagonal entry of equation %lld "
+                          "(ccx writes one for every equation): is it truncated?",
+                          path, (long long)lr.line, (long long)k + 1);
+        }
+    }
+    free(diag);
     cli_lines_close(&lr);
     return rc < 0 ? e->code : rc;
 }
@@ -417,7 +449,7 @@ int cli_ccx_read(const cli_ccx_paths *p, cli_nodes *nodes, cli_sym *M, cli_sym *
     unsigned char *dirs = NULL;
     cli_lines lr = {0};
     cli_tripvec tv = {0};
-    int rc = read_inp(p->inp, 0, &st, e);
+    int rc = read_inp(p->inp, NULL, 0, &st, e);
     if (!rc && st.nodes.n == 0) {
         rc = cli_fail(e, CLI_E_INPUT, "%s: no *NODE data", p->inp);
     }

@@ -19,7 +19,8 @@
  * file must be symmetric within sym_tol * max|A|; its mean (A + A^T)/2 is
  * used. Nothing is allocated from the header alone: entries are stored as
  * they are read, and the header's counts are first checked against the
- * file size, so a lying header cannot exhaust memory.
+ * file size, so a lying header cannot exhaust memory (a coordinate basis,
+ * read into a dense array, must have at least one entry per column).
  */
 #include "cli.h"
 
@@ -459,6 +460,15 @@ int cli_mtx_read_dense(const char *path, int64_t expect_rows, int64_t *cols, dou
         rc = cli_fail(e, CLI_E_INPUT,
                       "%s:%lld: the basis has %lld columns, more than its %lld rows", path,
                       (long long)h.size_line, (long long)h.cols, (long long)h.rows);
+    }
+    if (!rc && h.coordinate && h.cols > h.nnz) {
+        /* A column without entries is zero, which the library refuses in
+         * a basis; refusing it here also keeps the rows x cols array
+         * bounded by what the file holds. */
+        rc = cli_fail(e, CLI_E_INPUT,
+                      "%s:%lld: the basis has %lld columns but only %lld entries: a column "
+                      "without entries is zero",
+                      path, (long long)h.size_line, (long long)h.cols, (long long)h.nnz);
     }
     if (!rc && h.rows > INT64_MAX / h.cols) {
         rc = cli_fail(e, CLI_E_INPUT, "%s:%lld: %lld x %lld values overflow", path,
