@@ -5,8 +5,7 @@
  * A counting allocator tracks live blocks and bytes (a header holds each
  * block's size and a magic word, so frees of foreign or already freed
  * pointers are caught) and fails exactly its k-th call. For each
- * configuration (a rod of 8 elements clamped at node 0, FLEXINV_OUT_ALL,
- * m = 3):
+ * configuration (a rod clamped at node 0, FLEXINV_OUT_ALL, m = 3):
  *
  *  1. a clean run counts the allocations of create (n_create) and of
  *     create + compute (n_total), and checks peak_bytes and that the
@@ -21,9 +20,24 @@
  *     block leaked;
  *  after every destroy the live block count and bytes are zero.
  *
- * Configurations: the default method (mass- and tip-normalised), the
- * plain method, a caller basis, and a consistent M with a massless node
- * (singular M: the PSD check's path for it).
+ * Configurations: on the dense backend (a rod of 8 elements, dense input),
+ * the default method (mass- and tip-normalised), the plain method, a
+ * caller basis, and a consistent M with a massless node (singular M: the
+ * PSD check's path for it); on the banded and the sparse backend, forced
+ * through settings.backend, a rod of 500 elements given as upper-triangle
+ * CSC (so that the PSD check of M also takes a sparse-input path: the
+ * banded LAPACK one, M being tridiagonal), mass- and tip-normalised. Each
+ * run checks that the backend asked for is the one that ran.
+ *
+ * What the sweep reaches: every allocation of the library, which all go
+ * through settings.allocator (our arrays, LAPACK workspaces, the banded
+ * factor). CHOLMOD (SuiteSparse 5.x) allocates its symbolic and numeric
+ * factors and its workspace through SuiteSparse_config's global malloc,
+ * which a per-context allocator cannot reach and this test does not
+ * replace (it is global state): on the sparse backend the sweep fails the
+ * library's own allocations around the CHOLMOD calls, and CHOLMOD's own
+ * blocks are checked for leaks only by LeakSanitizer, when the suite runs
+ * this test again under ASan.
  */
 #include "flexinv.h"
 #include "harness.h"
@@ -37,8 +51,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define NE 8
-#define NN (NE + 1)
+#define NE 8       /* elements of the small (dense) rod */
+#define BIG_NE 500 /* elements of the rod of the banded and sparse runs */
 #define NMODES 3
 
 static max_align_t sentinel_obj;
@@ -122,7 +136,7 @@ static void check_released(const counting *c, const char *what)
 /* Result snapshot (bitwise) and comparison (tolerance). */
 
 #define SNAP_ARRAYS 12
-#define SNAP_MAX 512
+#define SNAP_MAX 2048 /* >= n_dofs and n_interior * NMODES of the big rod */
 
 typedef struct snap {
     flexinv_result r;
@@ -242,10 +256,18 @@ typedef struct config {
     int normalization;
     int basis;   /* caller basis instead of modes */
     int massless_node; /* consistent M with a massless interior node */
+    int backend;       /* settings.backend: DENSE (small rod, dense input) or
+                          BANDED, SPARSE (big rod, CSC input) */
 } config;
 
+/* The rod's arrays: dense K and M ((ne+1)^2), and for the banded and
+ * sparse runs the upper-triangle CSC of both that the model points to
+ * (one pattern: the diagonal and the first superdiagonal). */
 typedef struct problem {
-    double K[NN * NN], M[NN * NN], xyz[3 * NN];
+    int ne;
+    double *K, *M, *xyz;
+    flexinv_int *colptr, *rowind;
+    double *kval, *mval;
     double basis[NE * NMODES];
     flexinv_model mdl;
     flexinv_settings s;
@@ -253,17 +275,54 @@ typedef struct problem {
 
 static const double PI = 3.14159265358979323846;
 
-static void problem_setup(problem *p, const config *cf, counting *c)
+static void problem_free(problem *p)
 {
-    rod_model(NE, 1.0, 1.0, 1.0, 0, p->K, p->M, p->xyz);
+    free(p->K);
+    free(p->M);
+    free(p->xyz);
+    free(p->colptr);
+    free(p->rowind);
+    free(p->kval);
+    free(p->mval);
+    memset(p, 0, sizeof *p);
+}
+
+/* Upper triangle of the tridiagonal dense A (N x N) into CSC arrays. */
+static void to_csc_upper(const double *A, int N, flexinv_int *cp, flexinv_int *ri, double *v)
+{
+    flexinv_int q = 0;
+    for (int j = 0; j < N; j++) {
+        cp[j] = q;
+        for (int i = j > 0 ? j - 1 : 0; i <= j; i++) {
+            ri[q] = i;
+            v[q++] = A[i + (size_t)j * N];
+        }
+    }
+    cp[N] = q;
+}
+
+/* Returns 0 when the test's own allocations fail. */
+static int problem_setup(problem *p, const config *cf, counting *c)
+{
+    memset(p, 0, sizeof *p);
+    const int csc_input = cf->backend != FLEXINV_BACKEND_DENSE;
+    p->ne = csc_input ? BIG_NE : NE;
+    const int NN = p->ne + 1;
+    p->K = (double *)malloc(sizeof(double) * (size_t)NN * NN);
+    p->M = (double *)malloc(sizeof(double) * (size_t)NN * NN);
+    p->xyz = (double *)malloc(sizeof(double) * 3 * (size_t)NN);
+    if (!p->K || !p->M || !p->xyz) {
+        return 0;
+    }
+    rod_model(p->ne, 1.0, 1.0, 1.0, 0, p->K, p->M, p->xyz);
     if (cf->massless_node) {
         /* Consistent M without the mass of elements 2 and 3: node 3 has an
          * exactly zero row, so a plain Cholesky of M breaks down; this
          * reaches whatever the PSD check does for singular M (at 9dc56ab,
          * an LDL^T fallback with its own workspace). */
-        const double me = 1.0 / NE;
-        memset(p->M, 0, sizeof p->M);
-        for (int e = 0; e < NE; e++) {
+        const double me = 1.0 / p->ne;
+        memset(p->M, 0, sizeof(double) * (size_t)NN * NN);
+        for (int e = 0; e < p->ne; e++) {
             if (e == 2 || e == 3) {
                 continue;
             }
@@ -277,8 +336,25 @@ static void problem_setup(problem *p, const config *cf, counting *c)
     p->mdl.n_nodes = NN;
     p->mdl.coords = p->xyz;
     p->mdl.layout = "ux";
-    p->mdl.mass = flexinv_matrix_dense(NN, p->M);
-    p->mdl.stiffness = flexinv_matrix_dense(NN, p->K);
+    if (csc_input) {
+        const size_t nnz = 2 * (size_t)NN - 1;
+        p->colptr = (flexinv_int *)malloc(sizeof(flexinv_int) * ((size_t)NN + 1));
+        p->rowind = (flexinv_int *)malloc(sizeof(flexinv_int) * nnz);
+        p->kval = (double *)malloc(sizeof(double) * nnz);
+        p->mval = (double *)malloc(sizeof(double) * nnz);
+        if (!p->colptr || !p->rowind || !p->kval || !p->mval) {
+            return 0;
+        }
+        to_csc_upper(p->K, NN, p->colptr, p->rowind, p->kval);
+        to_csc_upper(p->M, NN, p->colptr, p->rowind, p->mval);
+        p->mdl.mass = (flexinv_matrix){FLEXINV_MATRIX_CSC, NN, p->mval, p->colptr, p->rowind,
+                                       FLEXINV_TRI_UPPER};
+        p->mdl.stiffness = (flexinv_matrix){FLEXINV_MATRIX_CSC, NN, p->kval, p->colptr,
+                                            p->rowind, FLEXINV_TRI_UPPER};
+    } else {
+        p->mdl.mass = flexinv_matrix_dense(NN, p->M);
+        p->mdl.stiffness = flexinv_matrix_dense(NN, p->K);
+    }
     if (cf->basis) {
         /* The fixed-free continuum shapes sin((2j+1) pi x / 2) at nodes 1..NE. */
         for (int j = 0; j < NMODES; j++) {
@@ -294,13 +370,15 @@ static void problem_setup(problem *p, const config *cf, counting *c)
     p->s.outputs = FLEXINV_OUT_ALL;
     p->s.method = cf->method;
     p->s.normalization = cf->normalization;
+    p->s.backend = cf->backend;
     if (cf->normalization == FLEXINV_NORM_DOF) {
-        p->s.norm_node = NE;
+        p->s.norm_node = p->ne;
         p->s.norm_component = FLEXINV_UX;
     }
     p->s.allocator.alloc = count_alloc;
     p->s.allocator.free = count_free;
     p->s.allocator.user = c;
+    return 1;
 }
 
 static void check_nomem(const flexinv_info *info, flexinv_status st, const char *what)
@@ -319,7 +397,11 @@ static void run_config(const config *cf)
     counting c;
     flexinv_info info;
     char what[128];
-    problem_setup(&p, cf, &c);
+    if (!problem_setup(&p, cf, &c)) {
+        CHECK(0, "%s: no memory for the test's own arrays", cf->name);
+        problem_free(&p);
+        return;
+    }
 
     /* 1. Clean run. */
     counting_reset(&c, 0);
@@ -327,7 +409,7 @@ static void run_config(const config *cf)
     flexinv_status st = flexinv_create(&ctx, &p.mdl, &p.s, &info);
     CHECK(st == FLEXINV_OK, "%s: clean create returned %d: %s", cf->name, (int)st, info.message);
     if (st != FLEXINV_OK) {
-        return;
+        goto done;
     }
     const long n_create = c.calls;
     const size_t peak_create = info.peak_bytes;
@@ -342,9 +424,12 @@ static void run_config(const config *cf)
     CHECK(st == FLEXINV_OK, "%s: clean compute returned %d: %s", cf->name, (int)st, info.message);
     if (st != FLEXINV_OK) {
         flexinv_destroy(ctx);
-        return;
+        goto done;
     }
     const long n_total = c.calls;
+    const int want_backend = cf->basis ? 0 : cf->backend; /* 0: no eigensolve ran */
+    CHECK(info.backend_used == want_backend, "%s: backend %d (%s) ran, want %d", cf->name,
+          info.backend_used, flexinv_backend_name(info.backend_used), want_backend);
     CHECK(n_total > n_create, "%s: compute made no allocation through the allocator", cf->name);
     CHECK(c.live_blocks > 0, "%s: no live block while the context exists", cf->name);
     CHECK(info.peak_bytes >= peak_create && info.peak_bytes <= c.peak_bytes,
@@ -417,7 +502,7 @@ static void run_config(const config *cf)
     st = flexinv_create(&ctx, &p.mdl, &p.s, NULL);
     CHECK(st == FLEXINV_OK, "%s: part 3 create", cf->name);
     if (st != FLEXINV_OK) {
-        return;
+        goto done;
     }
     CHECK_OK(flexinv_compute(ctx, NULL));
     CHECK(snap_take(&held, flexinv_get_result(ctx)), "%s: part 3 snapshot", cf->name);
@@ -446,18 +531,32 @@ static void run_config(const config *cf)
     check_released(&c, cf->name);
     printf("%s: %ld allocations in create, %ld in compute\n", cf->name, n_create,
            n_total - n_create);
+done:
+    problem_free(&p);
 }
 
 int main(void)
 {
-    static const config configs[] = {
-        {"default method, mass-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 0, 0},
-        {"default method, tip-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_DOF, 0, 0},
-        {"plain method", FLEXINV_METHOD_PLAIN, FLEXINV_NORM_MAX, 0, 0},
-        {"caller basis", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 1, 0},
-        {"consistent M, massless node", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 0, 1},
+    const int D = FLEXINV_BACKEND_DENSE, B = FLEXINV_BACKEND_BANDED, S = FLEXINV_BACKEND_SPARSE;
+    const config configs[] = {
+        {"default method, mass-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 0, 0, D},
+        {"default method, tip-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_DOF, 0, 0, D},
+        {"plain method", FLEXINV_METHOD_PLAIN, FLEXINV_NORM_MAX, 0, 0, D},
+        {"caller basis", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 1, 0, D},
+        {"consistent M, massless node", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 0, 1, D},
+        {"banded, 500 elements, mass-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 0, 0,
+         B},
+        {"banded, 500 elements, tip-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_DOF, 0, 0, B},
+        {"sparse, 500 elements, mass-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_MASS, 0, 0,
+         S},
+        {"sparse, 500 elements, tip-normalised", FLEXINV_METHOD_ROBUST, FLEXINV_NORM_DOF, 0, 0, S},
     };
+    const int have_sparse = (flexinv_capabilities() & FLEXINV_CAP_SPARSE) != 0;
     for (size_t i = 0; i < sizeof configs / sizeof configs[0]; i++) {
+        if (configs[i].backend == S && !have_sparse) {
+            printf("%s: skipped (built without the sparse backend)\n", configs[i].name);
+            continue;
+        }
         run_config(&configs[i]);
     }
     return harness_summary("test_alloc");
