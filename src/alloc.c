@@ -4,10 +4,16 @@
  * header with its size so that the context knows its live and peak bytes
  * exactly; sizes are overflow-checked before any call reaches the hooks.
  */
+#if defined(__linux__) && !defined(_DEFAULT_SOURCE)
+#define _DEFAULT_SOURCE /* madvise, posix_memalign */
+#endif
 #include "internal.h"
 
 #include <stdint.h>
 #include <stdlib.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 /* Payloads are aligned to 64 bytes whatever the hooks return, so that
  * BLAS kernels take the same code path on every call: results are then
@@ -15,6 +21,29 @@
  * the payload. */
 #define ALIGN 64
 #define HDR (ALIGN + 2 * sizeof(size_t))
+
+/* Without hooks: malloc, and for large blocks on Linux memory the kernel
+ * may back with transparent huge pages. The first touch of fresh 4 KB
+ * pages cost 8 s per GB on a virtual machine we measured (0.2 s with 2 MB
+ * pages), which was most of the run time of a 1e6-dof model. */
+#define HUGE_MIN ((size_t)4 << 20)
+#define HUGE_ALIGN ((size_t)2 << 20)
+
+static void *sys_alloc(size_t total)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (total >= HUGE_MIN) {
+        void *p = NULL;
+        if (posix_memalign(&p, HUGE_ALIGN, total) != 0) {
+            return NULL;
+        }
+        /* Advice only: where it is refused the block is simply 4 KB paged. */
+        (void)madvise(p, total - total % HUGE_ALIGN, MADV_HUGEPAGE);
+        return p;
+    }
+#endif
+    return malloc(total);
+}
 
 int flexinv_i_mul_size(size_t a, size_t b, size_t *out)
 {
@@ -32,7 +61,7 @@ void *flexinv_i_alloc(flexinv_i_mem *mem, size_t bytes)
     }
     size_t total = bytes + HDR;
     unsigned char *p = mem->al.alloc ? (unsigned char *)mem->al.alloc(mem->al.user, total)
-                                     : (unsigned char *)malloc(total);
+                                     : (unsigned char *)sys_alloc(total);
     if (!p) {
         return NULL;
     }
