@@ -114,3 +114,5 @@ cx sti_both inp dof mas sti;  printf '2 1 1.0\n' >> "$d/ccx_sti_both.sti"
 cx sti_trunc inp dof mas;     head -c 3000 "$c/cube.sti" > "$d/ccx_sti_trunc.sti"
 # A coordinate basis that declares more columns than entries (3 interior dofs).
 w basis_cols.mtx  '%%%%MatrixMarket matrix coordinate real general\n3 3 2\n1 1 1\n2 2 1\n'
+# A basis whose repeated entry sums beyond the double range.
+w basis_sum.mtx   '%%%%MatrixMarket matrix coordinate real general\n3 1 2\n1 1 1e308\n1 1 1e308\n'
