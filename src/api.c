@@ -250,7 +250,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
     if (m > 0) {
         /* Per-mode figures (13 x m), M_ff, K_ff scratch. The n x m arrays
          * (X and the dd products) come from the refinement, which hands
-         * over its own (no copy, no second n x m set), or for a caller
+         * over its arena (no copy, no second n x m set), or for a caller
          * basis are allocated here. */
         size_t nm = (size_t)n * (size_t)m;
         scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(13 * (size_t)m + 2 * (size_t)m * m), 1);
@@ -420,11 +420,15 @@ done:
     flexinv_i_factor_free(fac);
     flexinv_i_free(mem, scratch);
     flexinv_i_free(mem, tdof);
-    flexinv_i_free(mem, md.X);
-    flexinv_i_free(mem, md.KXhi);
-    flexinv_i_free(mem, md.KXlo);
-    flexinv_i_free(mem, md.MXhi);
-    flexinv_i_free(mem, md.MXlo);
+    if (md.block) {
+        flexinv_i_free(mem, md.block);
+    } else {
+        flexinv_i_free(mem, md.X);
+        flexinv_i_free(mem, md.KXhi);
+        flexinv_i_free(mem, md.KXlo);
+        flexinv_i_free(mem, md.MXhi);
+        flexinv_i_free(mem, md.MXlo);
+    }
     if (st != FLEXINV_OK) {
         flexinv_i_free(mem, block);
         info->peak_bytes = mem->peak;

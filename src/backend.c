@@ -106,14 +106,30 @@ flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m, flexinv_i_
          * iteration, so it goes to 1e-12 and the refinement only removes
          * the rounding of the double-precision run; the plain variant
          * converges Lanczos itself as far as it goes (as eigsh does). */
+        /* One arena for the Lanczos basis and then the refinement's
+         * working set: fresh memory is touched once (first touches were
+         * most of the time of large runs). */
         md->cond_M = 0.0;
-        st = flexinv_i_lanczos_start(ctx, f, m, &k, &X0, plain_lambda, plain ? 1e-14 : 1e-12,
-                                     &mu_rest, info);
+        flexinv_int lan = k + flexinv_i_lanczos_ncv(k, n) + 2, ref = flexinv_i_refine_cols(k, m);
+        double *arena = flexinv_i_alloc_mat(&ctx->mem, n, lan > ref ? lan : ref);
+        if (!arena) {
+            st = flexinv_i_fail(info, FLEXINV_E_NOMEM,
+                                "no memory for the Lanczos basis (%lld x %lld)", (long long)n,
+                                (long long)(lan > ref ? lan : ref));
+        } else {
+            st = flexinv_i_lanczos_start(ctx, f, m, &k, arena, &X0, plain_lambda,
+                                         plain ? 1e-14 : 1e-12, &mu_rest, info);
+            if (st != FLEXINV_OK) {
+                flexinv_i_free(&ctx->mem, arena);
+                X0 = NULL;
+            }
+        }
     }
     flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "start vectors: %lld, %d Lanczos steps, %lld solves",
                   (long long)k, info->lanczos_steps, (long long)f->solves);
     if (st == FLEXINV_OK) {
-        st = flexinv_i_refine(ctx, f, m, k, X0, plain_lambda, mu_rest, md, info);
+        st = flexinv_i_refine(ctx, f, m, k, X0, b != FLEXINV_BACKEND_DENSE, plain_lambda, mu_rest,
+                              md, info);
     }
     flexinv_i_free(&ctx->mem, plain_lambda);
     info->n_solves = f->solves;

@@ -13,7 +13,8 @@
 
 typedef struct band_impl {
     flexinv_int kd;
-    double *AB; /* (kd + 1) x n */
+    double *AB;   /* (kd + 1) x n */
+    double *rdiag; /* 1 / L_jj, for the written-out substitution */
 } band_impl;
 
 /* L y = b (trans 0) or L^T x = y (trans 1) in place for k columns, L in
@@ -24,7 +25,7 @@ typedef struct band_impl {
 static void band_subst(const band_impl *b, flexinv_int n, double *V, flexinv_int k, int trans)
 {
     const flexinv_int kd = b->kd, ld = kd + 1;
-    const double *AB = b->AB;
+    const double *AB = b->AB, *rd = b->rdiag;
     const size_t ln = (size_t)n;
     flexinv_int c = 0;
     for (; c < k; c += 4) {
@@ -36,7 +37,7 @@ static void band_subst(const band_impl *b, flexinv_int n, double *V, flexinv_int
                 const flexinv_int top = j + kd < n - 1 ? kd : n - 1 - j;
                 for (int q = 0; q < w; q++) {
                     double *xq = x + (size_t)q * ln;
-                    const double y = xq[j] / col[0];
+                    const double y = xq[j] * rd[j];
                     xq[j] = y;
                     for (flexinv_int i = 1; i <= top; i++) {
                         xq[j + i] -= col[i] * y;
@@ -53,7 +54,7 @@ static void band_subst(const band_impl *b, flexinv_int n, double *V, flexinv_int
                     for (flexinv_int i = 1; i <= top; i++) {
                         s -= col[i] * xq[j + i];
                     }
-                    xq[j] = s / col[0];
+                    xq[j] = s * rd[j];
                 }
             }
         }
@@ -63,7 +64,7 @@ static void band_subst(const band_impl *b, flexinv_int n, double *V, flexinv_int
 static flexinv_status band_solve(flexinv_i_factor *f, double *V, flexinv_int k, const char *trans)
 {
     const band_impl *b = (const band_impl *)f->impl;
-    if (b->kd <= 8) {
+    if (b->rdiag) {
         band_subst(b, f->n, V, k, trans[0] == 'T');
         return FLEXINV_OK;
     }
@@ -101,6 +102,7 @@ static void band_destroy(flexinv_i_factor *f)
     band_impl *b = (band_impl *)f->impl;
     if (b) {
         flexinv_i_free(f->mem, b->AB);
+        flexinv_i_free(f->mem, b->rdiag);
         flexinv_i_free(f->mem, b);
     }
     f->impl = NULL;
@@ -152,6 +154,19 @@ flexinv_status flexinv_i_factor_band(flexinv_ctx *ctx, const flexinv_i_csc *Kc, 
     }
     lapack_int ln = (lapack_int)n, lkd = (lapack_int)kd, ldab = (lapack_int)ld, linfo = 0;
     LAPACK_dpbtrf("L", &ln, &lkd, b->AB, &ldab, &linfo);
+    /* Narrow bands: reciprocals of the diagonal take the division out of
+     * the substitution's dependency chain (the solve is latency-bound). */
+    if (linfo == 0 && kd <= 8) {
+        b->rdiag = flexinv_i_alloc_mat(&ctx->mem, n, 1);
+        if (!b->rdiag) {
+            flexinv_i_factor_free(f);
+            return flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the banded factor");
+        }
+        for (flexinv_int j = 0; j < n; j++) {
+            b->rdiag[j] = 1.0 / b->AB[j * ld];
+        }
+        f->bytes += sizeof(double) * (size_t)n;
+    }
     if (linfo > 0) {
         info->backend_code = linfo;
         st = flexinv_i_fail_pivot(ctx, linfo - 1, info);

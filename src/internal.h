@@ -193,6 +193,7 @@ FLEXINV_HIDDEN int flexinv_i_cancelled(const flexinv_ctx *ctx);
  * (n_i rows, at least m columns) and freed by the caller. */
 typedef struct flexinv_i_modes {
     flexinv_int m;
+    void *block;          /* when set, X and the dd products live in it (free this) */
     double *X;            /* n_i x m (leading dimension n_i) */
     double *lambda;       /* m, reported eigenvalues */
     double *KXhi, *KXlo;  /* n_i x m, K_II X in double-double */
@@ -285,22 +286,32 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_dense_start(flexinv_ctx *ctx, flexinv_i_
                                                     flexinv_int m, flexinv_int *k, double **X0,
                                                     double *plain_lambda, double *cond_M,
                                                     double *mu_rest, flexinv_info *info);
-/* Shift-invert Lanczos in the K-inner product (banded and sparse). */
+/* Lanczos basis size for k wanted vectors. */
+FLEXINV_HIDDEN flexinv_int flexinv_i_lanczos_ncv(flexinv_int k, flexinv_int n);
+/* Shift-invert Lanczos in the K-inner product (banded and sparse). arena
+ * holds n x (k + ncv + 2) doubles; the Ritz vectors are left at its start
+ * (*X0 = arena), where the refinement takes them over. */
 FLEXINV_HIDDEN flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f,
-                                                      flexinv_int m, flexinv_int *k, double **X0,
-                                                      double *ritz_lambda, double tol,
+                                                      flexinv_int m, flexinv_int *k, double *arena,
+                                                      double **X0, double *ritz_lambda, double tol,
                                                       double *mu_rest, flexinv_info *info);
+/* Columns of n doubles the refinement's arena needs for k vectors, m wanted. */
+FLEXINV_HIDDEN flexinv_int flexinv_i_refine_cols(flexinv_int k, flexinv_int m);
 /* Chooses the backend, factors K_II, finds and refines m modes (backend.c).
  * On success *f holds the factor for the bounds. */
 FLEXINV_HIDDEN flexinv_status flexinv_i_solve_modes(flexinv_ctx *ctx, flexinv_int m,
                                                     flexinv_i_modes *md, flexinv_i_factor **f,
                                                     flexinv_info *info);
 /* Refinement (robust) or evaluation (plain_lambda given) of the k starting
- * vectors X0 (taken over and freed), and the bounds of the m wanted modes. */
+ * vectors X0, and the bounds of the m wanted modes. X0 is either the start
+ * of an arena of at least n x flexinv_i_refine_cols(k, m) doubles, or a
+ * block of its own that is copied into a new arena and freed; the arena is
+ * handed over in out->block (or freed on failure). */
 /* mu_rest: upper bound of mu = 1/lambda over the modes not among the k
  * (0 when every finite mode is among them), or negative when unknown. */
 FLEXINV_HIDDEN flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f,
                                                flexinv_int m, flexinv_int k, double *X0,
+                                               int x0_is_arena,
                                                const double *plain_lambda, double mu_rest,
                                                flexinv_i_modes *out, flexinv_info *info);
 /* Interior dof at which a mode is normalised (scale-invariant), -1 for

@@ -13,7 +13,8 @@
  * passed once through C, so results are deterministic and free of null
  * space components. No global state: re-entrant.
  * See Ericsson and Ruhe, Math. Comp. 35 (1980), and Parlett ch. 13.
- * Workspace: n x (ncv + 1) for the basis plus O(ncv^2).
+ * Workspace: n x (ncv + 1) for the basis, in the caller's arena, plus
+ * O(ncv^2).
  */
 #include "internal.h"
 #include "lapack_decl.h"
@@ -74,9 +75,19 @@ static double reorth(flexinv_int n, flexinv_int j, const double *V, double *w, d
     return before;
 }
 
+flexinv_int flexinv_i_lanczos_ncv(flexinv_int k, flexinv_int n)
+{
+    /* Basis cap: shift-invert separates the wanted end well, and the
+     * refinement finishes the job; full reorthogonalisation costs
+     * 2 n ncv^2 flops, so the cap stays moderate. */
+    flexinv_int ncv = 3 * k + 10;
+    return ncv > n ? n : ncv;
+}
+
 flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_int m,
-                                       flexinv_int *kio, double **X0, double *ritz_lambda,
-                                       double tol, double *mu_rest, flexinv_info *info)
+                                       flexinv_int *kio, double *arena, double **X0,
+                                       double *ritz_lambda, double tol, double *mu_rest,
+                                       flexinv_info *info)
 {
     const flexinv_int n = f->n;
     flexinv_int k = *kio;
@@ -86,15 +97,11 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
     if (n > INT32_MAX) {
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "n_interior too large for BLAS");
     }
-    /* Basis cap: shift-invert separates the wanted end well, and the
-     * refinement finishes the job; full reorthogonalisation costs
-     * 2 n ncv^2 flops, so the cap stays moderate. */
-    flexinv_int ncv = 3 * k + 10;
-    if (ncv > n) {
-        ncv = n;
-    }
-    double *V = flexinv_i_alloc_mat(mem, n, ncv + 1);
-    double *t = flexinv_i_alloc_mat(mem, n, 1);
+    const flexinv_int ncv = flexinv_i_lanczos_ncv(k, n);
+    /* The basis and a scratch vector behind the room for the k Ritz
+     * vectors at the arena's start (the refinement's working set). */
+    double *V = arena + (size_t)n * (size_t)k;
+    double *t = V + (size_t)n * (size_t)(ncv + 1);
     double *alpha = flexinv_i_alloc_mat(mem, ncv, 1);
     double *beta = flexinv_i_alloc_mat(mem, ncv, 1);
     double *h = flexinv_i_alloc_mat(mem, 2 * (ncv + 1), 1);
@@ -103,7 +110,7 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
     double *Z = flexinv_i_alloc_mat(mem, ncv, ncv);
     double *work = flexinv_i_alloc_mat(mem, 2 * ncv + 2, 1);
     double *Y = NULL, *Zk = NULL;
-    if (!V || !t || !alpha || !beta || !h || !d || !e || !Z || !work) {
+    if (!alpha || !beta || !h || !d || !e || !Z || !work) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the Lanczos basis (%lld x %lld)",
                             (long long)n, (long long)(ncv + 1));
         goto done;
@@ -150,7 +157,7 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
         } else if (j + 1 < ncv) {
             cblas_dscal((int)n, 1.0 / beta[j], w, 1);
         }
-        if (nsteps >= k && (nsteps % 5 == 0 || nsteps == ncv)) {
+        if (nsteps >= k) {
             memcpy(d, alpha, sizeof(double) * (size_t)nsteps);
             memcpy(e, beta, sizeof(double) * (size_t)(nsteps - 1));
             lnz = (lapack_int)nsteps;
@@ -194,11 +201,7 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
      * massless Ritz values among the k. */
     *mu_rest = (finite < k || nsteps == n) ? 0.0 : -1.0;
     k = finite;
-    Y = flexinv_i_alloc_mat(mem, n, k);
-    if (!Y) {
-        st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the Ritz vectors");
-        goto done;
-    }
+    Y = arena;
     /* Z's top-k columns in descending mu, then Y = V Z by one product. */
     Zk = flexinv_i_alloc_mat(mem, nsteps, k);
     if (!Zk) {
@@ -218,11 +221,8 @@ flexinv_status flexinv_i_lanczos_start(flexinv_ctx *ctx, flexinv_i_factor *f, fl
     }
     info->lanczos_steps = (int)nsteps;
     *X0 = Y;
-    Y = NULL;
     *kio = k;
 done:
-    flexinv_i_free(mem, V);
-    flexinv_i_free(mem, t);
     flexinv_i_free(mem, alpha);
     flexinv_i_free(mem, beta);
     flexinv_i_free(mem, h);
@@ -230,7 +230,6 @@ done:
     flexinv_i_free(mem, e);
     flexinv_i_free(mem, Z);
     flexinv_i_free(mem, work);
-    flexinv_i_free(mem, Y);
     flexinv_i_free(mem, Zk);
     return st;
 }

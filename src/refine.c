@@ -313,8 +313,15 @@ out:
     return st;
 }
 
+flexinv_int flexinv_i_refine_cols(flexinv_int k, flexinv_int m)
+{
+    /* X, T, K X and M X (hi, lo), Rs: 7 k; D: m; diag K: 1. */
+    return 7 * k + m + 1;
+}
+
 flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_int m,
-                                flexinv_int k, double *X0, const double *plain_lambda,
+                                flexinv_int k, double *X0, int x0_is_arena,
+                                const double *plain_lambda,
                                 double mu_rest, flexinv_i_modes *out, flexinv_info *info)
 {
     const flexinv_int n = f->n;
@@ -324,20 +331,36 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     flexinv_status st = FLEXINV_OK;
     double *D = NULL, *dk = NULL, *kdiag = NULL, *floor = NULL;
     refine_ws ws = {0};
+    double *arena = x0_is_arena ? X0 : NULL;
     if (k > INT32_MAX / 64) {
         flexinv_i_free(mem, X0);
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "too many vectors (%lld)", (long long)k);
     }
-    /* Refinement working set. */
+    if (!arena) {
+        arena = flexinv_i_alloc_mat(mem, n, flexinv_i_refine_cols(k, m));
+        if (arena) {
+            memcpy(arena, X0, sizeof(double) * (size_t)n * (size_t)k);
+        }
+        flexinv_i_free(mem, X0);
+        if (!arena) {
+            return flexinv_i_fail(info, FLEXINV_E_NOMEM,
+                                  "no memory for the refinement (%lld x %lld)", (long long)n,
+                                  (long long)flexinv_i_refine_cols(k, m));
+        }
+    }
+    /* Refinement working set, carved from the arena. */
+    const size_t nk = (size_t)n * (size_t)k;
     ws.n = n;
     ws.k = k;
-    ws.X = X0;
-    ws.T = flexinv_i_alloc_mat(mem, n, k);
-    ws.KXh = flexinv_i_alloc_mat(mem, n, k);
-    ws.KXl = flexinv_i_alloc_mat(mem, n, k);
-    ws.MXh = flexinv_i_alloc_mat(mem, n, k);
-    ws.MXl = flexinv_i_alloc_mat(mem, n, k);
-    ws.Rs = flexinv_i_alloc_mat(mem, n, k);
+    ws.X = arena;
+    ws.T = arena + nk;
+    ws.KXh = arena + 2 * nk;
+    ws.KXl = arena + 3 * nk;
+    ws.MXh = arena + 4 * nk;
+    ws.MXl = arena + 5 * nk;
+    ws.Rs = arena + 6 * nk;
+    D = arena + 7 * nk;
+    kdiag = D + (size_t)n * (size_t)m;
     ws.Ar = flexinv_i_alloc_mat(mem, k, k);
     ws.Br = flexinv_i_alloc_mat(mem, k, k);
     ws.w = flexinv_i_alloc_mat(mem, k, 1);
@@ -347,8 +370,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     ws.work = flexinv_i_alloc_mat(mem, ws.lwork, 1);
     dk = flexinv_i_alloc_mat(mem, k, 1);
     floor = flexinv_i_alloc_mat(mem, k, 1);
-    kdiag = plain ? NULL : flexinv_i_alloc_mat(mem, n, 1);
-    if ((!plain && !kdiag) || !floor || !ws.T || !ws.KXh || !ws.KXl || !ws.MXh || !ws.MXl || !ws.Rs || !ws.Ar || !ws.Br ||
+    if (!floor || !ws.Ar || !ws.Br ||
         !ws.w || !ws.theta || !ws.rho || !ws.work || !dk) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the refinement (%lld x %lld)",
                             (long long)n, (long long)k);
@@ -454,11 +476,6 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
      * between 1 and gamma_j = 1 / (1 - theta_j / lambda_floor). */
     out->first_order = !plain && m > 0;
     if (out->first_order) {
-        D = flexinv_i_alloc_mat(mem, n, m);
-        if (!D) {
-            st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the error bounds");
-            goto done;
-        }
         memcpy(D, ws.Rs, sizeof(double) * (size_t)n * (size_t)m);
         if ((st = flexinv_i_half_t(f, D, m)) != FLEXINV_OK) {
             goto done;
@@ -599,27 +616,20 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     if ((st = perp_terms(ctx, f, &ws, m, plain, out, info)) != FLEXINV_OK) {
         goto done;
     }
-    /* Hand the arrays over: the first m columns are the wanted modes. */
+    /* Hand the arena over: the first m columns are the wanted modes. */
+    out->block = arena;
+    arena = NULL;
     out->X = ws.X;
     out->KXhi = ws.KXh;
     out->KXlo = ws.KXl;
     out->MXhi = ws.MXh;
     out->MXlo = ws.MXl;
-    ws.X = ws.KXh = ws.KXl = ws.MXh = ws.MXl = NULL;
     out->m = m;
 
 done:
-    flexinv_i_free(mem, D);
+    flexinv_i_free(mem, arena);
     flexinv_i_free(mem, dk);
     flexinv_i_free(mem, floor);
-    flexinv_i_free(mem, kdiag);
-    flexinv_i_free(mem, ws.X);
-    flexinv_i_free(mem, ws.T);
-    flexinv_i_free(mem, ws.KXh);
-    flexinv_i_free(mem, ws.KXl);
-    flexinv_i_free(mem, ws.MXh);
-    flexinv_i_free(mem, ws.MXl);
-    flexinv_i_free(mem, ws.Rs);
     flexinv_i_free(mem, ws.Ar);
     flexinv_i_free(mem, ws.Br);
     flexinv_i_free(mem, ws.w);
