@@ -22,7 +22,7 @@
  * own residuals, over clusters of nearly equal eigenvalues. See Parlett,
  * The Symmetric Eigenvalue Problem, ch. 10-11.
  *
- * Workspace: about ten n x k arrays.
+ * Workspace: one arena of about 6 k + m + 1 vectors of n (flexinv_i_refine_cols).
  */
 #include "internal.h"
 #include "lapack_decl.h"
@@ -37,10 +37,10 @@
 /* Working set of the refinement: k vectors and their dd products. */
 typedef struct refine_ws {
     flexinv_int n, k;
-    double *X, *T;              /* vectors, scratch n x k */
+    double *X;                  /* vectors, n x k */
     double *KXh, *KXl, *MXh, *MXl;
     double *Rs;                 /* residuals, then corrections, n x k */
-    double *Ar, *Br, *w;        /* k x k projections, k eigenvalues */
+    double *Ar, *Br, *Q, *w;    /* k x k projections and rotation, k eigenvalues */
     double *theta, *rho;        /* k */
     double *work;
     lapack_int lwork;
@@ -158,13 +158,12 @@ static flexinv_status ritz(const flexinv_i_csc *Kc, const flexinv_i_csc *Mc, ref
                               (int)linfo);
     }
     LAPACK_dsygst(&one, "L", &lk, w->Ar, &lk, w->Br, &lk, &linfo);
-    jacobi(k, w->Ar, w->T, w->w);
+    jacobi(k, w->Ar, w->Q, w->w);
     /* Eigenvectors of the pencil: L^-T V, ascending eigenvalues. */
-    LAPACK_dtrtrs("L", "T", "N", &lk, &lk, w->Br, &lk, w->T, &lk, &linfo);
-    memcpy(w->Ar, w->T, sizeof(double) * (size_t)k * (size_t)k);
+    LAPACK_dtrtrs("L", "T", "N", &lk, &lk, w->Br, &lk, w->Q, &lk, &linfo);
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)k, (int)k, 1.0, w->X,
-                (int)n, w->Ar, (int)k, 0.0, w->T, (int)n);
-    memcpy(w->X, w->T, sizeof(double) * (size_t)n * (size_t)k);
+                (int)n, w->Q, (int)k, 0.0, w->Rs, (int)n);
+    memcpy(w->X, w->Rs, sizeof(double) * (size_t)n * (size_t)k); /* Rs: scratch here */
     /* Fresh products of the rounded vectors: (K X) Q would carry the
      * rounding of X Q at the level of eps |K| |X|. */
     flexinv_i_matvec_dd(Kc, w->X, k, w->KXh, w->KXl);
@@ -210,8 +209,8 @@ static flexinv_status residual_norms(flexinv_i_factor *f, refine_ws *w, const do
  * applied as K^-1 (I - M X X^T) so that no difference of large quadratic
  * forms is taken: ||L^-1 P S (v - M X X^T v)||^2 = v^T K_perp^-1 v. */
 static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_ws *w,
-                                 flexinv_int m, int plain, flexinv_i_modes *out,
-                                 flexinv_info *info)
+                                 flexinv_int m, int plain, double *scratch,
+                                 flexinv_i_modes *out, flexinv_info *info)
 {
     /* The plain driver's vectors are not Ritz vectors of the stored
      * pencil, so their errors may lie along the other modes too: the
@@ -239,7 +238,7 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
     if (r > 0) {
         double s = 0.0;
         for (flexinv_int a = 0; a < r; a++) {
-            double *vh = w->Rs, *vl = w->T; /* scratch, free by now */
+            double *vh = w->Rs, *vl = scratch; /* free by now */
             memcpy(vh, ctx->MR_i + a * n, sizeof(double) * (size_t)n);
             memcpy(vl, ctx->MR_i_lo + a * n, sizeof(double) * (size_t)n);
             for (flexinv_int l = 0; l < k; l++) {
@@ -265,7 +264,7 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_factor *f, refine_w
      * blocks keep the products M X in cache, and one block solve follows.
      * Per entry the operations are those of one column at a time. */
     {
-        double *eh = w->Rs, *el = w->T;
+        double *eh = w->Rs, *el = scratch;
         flexinv_int *tt = (flexinv_int *)flexinv_i_alloc(&ctx->mem, sizeof(flexinv_int) *
                                                                         (size_t)(m > 0 ? m : 1));
         if (!tt) {
@@ -315,8 +314,9 @@ out:
 
 flexinv_int flexinv_i_refine_cols(flexinv_int k, flexinv_int m)
 {
-    /* X, T, K X and M X (hi, lo), Rs: 7 k; D: m; diag K: 1. */
-    return 7 * k + m + 1;
+    /* X, K X and M X (hi, lo), Rs: 6 k; D (also the scratch of the
+     * complement terms): max(m, 1); diag K: 1. */
+    return 6 * k + (m > 1 ? m : 1) + 1;
 }
 
 flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_int m,
@@ -353,16 +353,16 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     ws.n = n;
     ws.k = k;
     ws.X = arena;
-    ws.T = arena + nk;
-    ws.KXh = arena + 2 * nk;
-    ws.KXl = arena + 3 * nk;
-    ws.MXh = arena + 4 * nk;
-    ws.MXl = arena + 5 * nk;
-    ws.Rs = arena + 6 * nk;
-    D = arena + 7 * nk;
-    kdiag = D + (size_t)n * (size_t)m;
+    ws.KXh = arena + nk;
+    ws.KXl = arena + 2 * nk;
+    ws.MXh = arena + 3 * nk;
+    ws.MXl = arena + 4 * nk;
+    ws.Rs = arena + 5 * nk;
+    D = arena + 6 * nk;
+    kdiag = D + (size_t)n * (size_t)(m > 1 ? m : 1);
     ws.Ar = flexinv_i_alloc_mat(mem, k, k);
     ws.Br = flexinv_i_alloc_mat(mem, k, k);
+    ws.Q = flexinv_i_alloc_mat(mem, k, k);
     ws.w = flexinv_i_alloc_mat(mem, k, 1);
     ws.theta = flexinv_i_alloc_mat(mem, k, 1);
     ws.rho = flexinv_i_alloc_mat(mem, k, 1);
@@ -370,7 +370,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     ws.work = flexinv_i_alloc_mat(mem, ws.lwork, 1);
     dk = flexinv_i_alloc_mat(mem, k, 1);
     floor = flexinv_i_alloc_mat(mem, k, 1);
-    if (!floor || !ws.Ar || !ws.Br ||
+    if (!floor || !ws.Ar || !ws.Br || !ws.Q ||
         !ws.w || !ws.theta || !ws.rho || !ws.work || !dk) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the refinement (%lld x %lld)",
                             (long long)n, (long long)k);
@@ -495,7 +495,6 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
     flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "first-order corrections done");
     /* Bounds and reported values for the m wanted modes. */
     out->mu_max = 1.0 / ws.theta[0];
-    flexinv_i_csc_absmatvec(Kc, ws.X, m, ws.T);
     for (flexinv_int j = 0; j < m; j++) {
         double lam = plain ? plain_lambda[j] : ws.theta[j];
         double theta = ws.theta[j], mu = 1.0 / theta, eta = mu * ws.rho[j];
@@ -539,13 +538,6 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
         out->lambda[j] = lam;
         out->lambda_bound[j] = lb + 2.0 * DBL_EPSILON;
         out->ynorm_sq[j] = flexinv_i_dot_dd(n, ws.X + j * n, ws.KXh + j * n, ws.KXl + j * n);
-        /* The stored vector is rounded (twice, with the normalisation): its
-         * K-norm angle to the exact one is at least 2 eps || |x| ||_K. */
-        double axkx = 0.0;
-        for (flexinv_int i = 0; i < n; i++) {
-            axkx += fabs(ws.X[i + j * n]) * ws.T[i + j * n];
-        }
-        (void)axkx;
         out->angle_bound[j] = fmin(1.0, ab + DBL_EPSILON);
         dk[j] = ab;
         /* Relative residual of the reported value, Frobenius matrix norms. */
@@ -613,7 +605,7 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
         }
     }
     flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "per-mode bounds done");
-    if ((st = perp_terms(ctx, f, &ws, m, plain, out, info)) != FLEXINV_OK) {
+    if ((st = perp_terms(ctx, f, &ws, m, plain, D, out, info)) != FLEXINV_OK) {
         goto done;
     }
     /* Hand the arena over: the first m columns are the wanted modes. */
@@ -632,6 +624,7 @@ done:
     flexinv_i_free(mem, floor);
     flexinv_i_free(mem, ws.Ar);
     flexinv_i_free(mem, ws.Br);
+    flexinv_i_free(mem, ws.Q);
     flexinv_i_free(mem, ws.w);
     flexinv_i_free(mem, ws.theta);
     flexinv_i_free(mem, ws.rho);
