@@ -301,23 +301,33 @@ flexinv_status flexinv_i_mpi_eig_create(flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
     double t0 = flexinv_i_now();
     P_TRY(EPSSetUp(e->eps));
     *t_factor = flexinv_i_now() - t0;
-    if (!e->iterative) {
+    /* MUMPS' figures, unless the options database replaced the solver. */
+    PetscBool chol = PETSC_FALSE;
+    P_TRY(PetscObjectTypeCompare((PetscObject)pc, PCCHOLESKY, &chol));
+    if (!e->iterative && chol) {
         Mat F;
         PetscInt entries = 0;
         MatFactorError ferr = MAT_FACTOR_NOERROR;
+        MatSolverType stype = NULL;
         P_TRY(PCFactorGetMatrix(pc, &F));
+        P_TRY(PCFactorGetMatSolverType(pc, &stype));
+        const int mumps = stype && strcmp(stype, MATSOLVERMUMPS) == 0;
         P_TRY(MatFactorGetError(F, &ferr));
         if (ferr != MAT_FACTOR_NOERROR) {
             PetscInt infog1 = 0;
-            MatMumpsGetInfog(F, 1, &infog1);
+            if (mumps) {
+                MatMumpsGetInfog(F, 1, &infog1);
+            }
             info->backend_code = (flexinv_int)infog1;
             st = flexinv_i_fail(info, FLEXINV_E_UNDERCONSTRAINED,
-                                "MUMPS Cholesky of K_II failed (INFOG(1) = %d): K_II is singular "
+                                "Cholesky of K_II by %s failed (INFOG(1) = %d): K_II is singular "
                                 "or not positive definite; clamp more dofs",
-                                (int)infog1);
+                                stype ? stype : "PETSc", (int)infog1);
             goto out;
         }
-        P_TRY(MatMumpsGetInfog(F, 29, &entries));
+        if (mumps) {
+            P_TRY(MatMumpsGetInfog(F, 29, &entries));
+        }
         /* INFOG(29): entries of the factor over all ranks; a negative value
          * counts millions. */
         e->factor_nnz = entries >= 0 ? (flexinv_int)entries : -(flexinv_int)entries * 1000000;

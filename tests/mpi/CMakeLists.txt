@@ -39,3 +39,23 @@ foreach(np 1 2)
   set_tests_properties(mpi_errors_np${np} PROPERTIES PROCESSORS ${np}
     ENVIRONMENT "${flexinv_mpi_env}" TIMEOUT 300)
 endforeach()
+
+# The command-line tool under mpiexec against its one-process run.
+if(FLEXINV_BUILD_CLI)
+  add_executable(test_cli_mpi test_cli_mpi.c)
+  set_target_properties(test_cli_mpi PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+  target_include_directories(test_cli_mpi PRIVATE ${PROJECT_SOURCE_DIR}/tests
+    ${PROJECT_SOURCE_DIR}/tests/cli)
+  list(JOIN FLEXINV_MPIEXEC_FLAGS " " flexinv_flags_str)
+  target_compile_definitions(test_cli_mpi PRIVATE _XOPEN_SOURCE=700
+    FLEXINV_CLI="$<TARGET_FILE:flexinv-cli>"
+    FLEXINV_CLI_WORK="${CMAKE_CURRENT_BINARY_DIR}/test_cli_mpi.work"
+    FLEXINV_MPIEXEC="${MPIEXEC_EXECUTABLE}" FLEXINV_MPIEXEC_NP="${MPIEXEC_NUMPROC_FLAG}"
+    FLEXINV_MPIEXEC_FLAGS="${flexinv_flags_str}")
+  target_link_libraries(test_cli_mpi PRIVATE m)
+  flexinv_target_flags(test_cli_mpi)
+  add_dependencies(test_cli_mpi flexinv-cli)
+  add_test(NAME test_cli_mpi COMMAND test_cli_mpi)
+  set_tests_properties(test_cli_mpi PROPERTIES PROCESSORS 2 ENVIRONMENT "${flexinv_mpi_env}"
+    TIMEOUT 600)
+endif()

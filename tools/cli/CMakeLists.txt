@@ -8,6 +8,12 @@ set_target_properties(flexinv-cli PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED O
 target_compile_definitions(flexinv-cli PRIVATE _XOPEN_SOURCE=700)
 target_link_libraries(flexinv-cli PRIVATE flexinv_static m)
 flexinv_target_flags(flexinv-cli)
+if(FLEXINV_WITH_SLEPC)
+  # `mpirun -np P flexinv eval ... --backend slepc` (mpi_eval.c).
+  target_sources(flexinv-cli PRIVATE mpi_eval.c)
+  target_compile_definitions(flexinv-cli PRIVATE FLEXINV_WITH_SLEPC)
+  target_link_libraries(flexinv-cli PRIVATE flexinv_mpi_static)
+endif()
 message(STATUS "flexinv: FLEXINV_BUILD_CLI = ON (tools/cli, installed as flexinv)")
 
 if(FLEXINV_BUILD_TESTS)

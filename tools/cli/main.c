@@ -22,6 +22,16 @@
  * runs stay quiet; --quiet silences progress and warnings, never errors.
  */
 #include "cli.h"
+#ifdef FLEXINV_WITH_SLEPC
+#include "mpi_eval.h"
+#define USAGE_MPI                                                                                  \
+    "\n"                                                                                           \
+    "distributed (this build has SLEPc): mpirun -np P flexinv eval ... --backend slepc\n"          \
+    "  rank 0 reads the files and writes the outputs; the eigenproblem is distributed over\n"      \
+    "  the P ranks (SLEPc Krylov-Schur, MUMPS Cholesky; --backend slepc-iterative: CG + GAMG)\n"
+#else
+#define USAGE_MPI ""
+#endif
 
 #include <ctype.h>
 #include <math.h>
@@ -145,7 +155,7 @@ static const char *usage_text =
     "  --quiet              no progress or warnings on stderr\n"
     "\n"
     "exit status: 0 success, 2 usage error, 3 input file error, 4 numerical error reported\n"
-    "by the library, 5 output write error. A failed run leaves no output file.\n";
+    "by the library, 5 output write error. A failed run leaves no output file.\n" USAGE_MPI;
 
 static int usage_error(cli_err *e, const char *fmt, ...) CLI_PRINTF(2, 3);
 static int usage_error(cli_err *e, const char *fmt, ...)
@@ -357,6 +367,9 @@ typedef struct run {
     flexinv_ctx *ctx;
     flexinv_info info;
     cli_effmass eff;
+#ifdef FLEXINV_WITH_SLEPC
+    cli_mpi mpi; /* --backend slepc under mpirun (mpi_eval.c) */
+#endif
 } run;
 
 static void run_free(run *R)
@@ -456,6 +469,17 @@ static int check_opts(run *R, unsigned *outputs, int *variant, int *backend, int
         for (b = 0; b < 4 && strcmp(o->backend, names[b]) != 0; b++) {
         }
         if (b == 4) {
+#ifdef FLEXINV_WITH_SLEPC
+            if (cli_mpi_backend(&R->mpi, o->backend) == 0) {
+                return 0; /* distributed; the library's backend setting is unused */
+            }
+#else
+            if (strncmp(o->backend, "slepc", 5) == 0) {
+                return usage_error(e, "--backend %s needs a build with -DFLEXINV_WITH_SLEPC=ON "
+                                      "(SLEPc, PETSc and MPI)",
+                                   o->backend);
+            }
+#endif
             return usage_error(e, "--backend must be auto, dense, banded or sparse");
         }
         *backend = b;
@@ -792,7 +816,13 @@ static int run_eval(run *R, int argc, char **argv)
     }
     prog_note(&R->prog, "setup: %lld dofs, %lld interior", (long long)R->M.n,
               (long long)n_interior);
-    if (flexinv_create(&R->ctx, &mdl, &s, &R->info) != FLEXINV_OK) {
+#ifdef FLEXINV_WITH_SLEPC
+    flexinv_status cst = R->mpi.active ? cli_mpi_create(&R->mpi, &R->ctx, &mdl, &s, &R->info)
+                                       : flexinv_create(&R->ctx, &mdl, &s, &R->info);
+#else
+    flexinv_status cst = flexinv_create(&R->ctx, &mdl, &s, &R->info);
+#endif
+    if (cst != FLEXINV_OK) {
         char why[1000];
         explain(R->info.message, &R->nodes, nodes_file, why, sizeof why);
         return cli_fail(e, CLI_E_NUMERIC, "the library rejected the model (%s): %s",
@@ -804,7 +834,13 @@ static int run_eval(run *R, int argc, char **argv)
     if (want_modes) {
         prog_note(&R->prog, "computing %lld modes", (long long)(R->basis ? R->basis_cols : modes));
     }
-    if (flexinv_compute(R->ctx, &R->info) != FLEXINV_OK) {
+#ifdef FLEXINV_WITH_SLEPC
+    cst = R->mpi.active ? cli_mpi_compute(&R->mpi, R->ctx, &R->info)
+                        : flexinv_compute(R->ctx, &R->info);
+#else
+    cst = flexinv_compute(R->ctx, &R->info);
+#endif
+    if (cst != FLEXINV_OK) {
         char why[1000];
         explain(R->info.message, &R->nodes, nodes_file, why, sizeof why);
         return cli_fail(e, CLI_E_NUMERIC, "the library could not compute (%s): %s",
@@ -936,11 +972,23 @@ int main(int argc, char **argv)
         fputs("flexinv: error: out of memory\n", stderr);
         return CLI_E_INPUT;
     }
+#ifdef FLEXINV_WITH_SLEPC
+    if (cli_mpi_requested(argc, argv)) {
+        int follower_rc = cli_mpi_begin(&R->mpi, &argc, &argv);
+        if (follower_rc >= 0) { /* a rank other than 0: its part is done */
+            free(R);
+            return follower_rc;
+        }
+    }
+#endif
     int rc = run_eval(R, argc, argv);
     if (rc) {
         fprintf(stderr, "flexinv: error: %s\n", R->err.msg);
     }
     run_free(R);
+#ifdef FLEXINV_WITH_SLEPC
+    rc = cli_mpi_end(&R->mpi, rc);
+#endif
     free(R);
     return rc;
 }
