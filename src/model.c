@@ -187,6 +187,11 @@ flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
                                   mname[k], n);
         }
     }
+    /* Every path hands N (or n_interior <= N) to CBLAS as an int. */
+    if (n > INT32_MAX) {
+        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW,
+                              "N = %zu dofs overflows the BLAS integer (at most 2^31 - 1)", n);
+    }
     size_t three_n;
     if (!flexinv_i_mul_size((size_t)mdl->n_nodes, 3, &three_n)) {
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "3 n_nodes overflows");
@@ -242,7 +247,10 @@ flexinv_status flexinv_i_model_setup(flexinv_ctx *ctx, const flexinv_model *mdl,
                                   "model.n_basis = %lld must be in 0..n_interior (%lld)",
                                   (long long)mdl->n_basis, (long long)ctx->n_i);
         }
-        size_t cnt = (size_t)ctx->n_i * (size_t)mdl->n_basis;
+        size_t cnt;
+        if (!flexinv_i_mul_size((size_t)ctx->n_i, (size_t)mdl->n_basis, &cnt)) {
+            return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "n_interior x n_basis overflows");
+        }
         if ((st = check_finite(mdl->basis, cnt, "basis", info)) != FLEXINV_OK) {
             return st;
         }

@@ -1268,6 +1268,23 @@ static void test_overflow(void)
     big.mass.n = big.stiffness.n = big.n_nodes;
     expect_create_fail(&big, &s, FLEXINV_E_OVERFLOW, "overflow", "N^2 doubles");
 #endif
+    /* N = 2^31 dofs as CSC (no N^2 array to overflow): beyond the BLAS
+     * integer (CBLAS int, 32-bit LAPACK), refused before the coordinates
+     * or the matrices are read. The arrays here are far too short for N:
+     * reading them would fault. */
+    static const flexinv_int cp[2] = {0, 1}, ri[1] = {0};
+    static const double one[1] = {1.0};
+    big = r.mdl;
+    big.n_nodes = (flexinv_int)1 << 31;
+    big.layout = "ux";
+    big.mass = (flexinv_matrix){FLEXINV_MATRIX_CSC, big.n_nodes, one, cp, ri, FLEXINV_TRI_UPPER};
+    big.stiffness = big.mass;
+    expect_create_fail(&big, &s, FLEXINV_E_OVERFLOW, "BLAS integer", "N = 2^31 dofs, CSC");
+    /* The same N from 6 dofs a node. */
+    big.n_nodes = ((flexinv_int)1 << 31) / 6 + 1;
+    big.layout = "ux,uy,uz,rx,ry,rz";
+    big.mass.n = big.stiffness.n = big.n_nodes * 6;
+    expect_create_fail(&big, &s, FLEXINV_E_OVERFLOW, "BLAS integer", "N > 2^31 - 1, 6 dofs a node");
 }
 
 /* ------------------------------------------------------------------------ */
