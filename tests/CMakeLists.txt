@@ -67,7 +67,8 @@ endif()
 # The version macros against project(VERSION).
 target_compile_definitions(test_version PRIVATE FLEXINV_PROJECT_VERSION="${PROJECT_VERSION}")
 
-# A bounded libFuzzer run of the API (clang), replaying tests/fuzz/corpus_api first.
+# Bounded libFuzzer runs (clang) of the API and of the CLI readers, each
+# replaying its corpus tests/fuzz/corpus_<x> first.
 if(FLEXINV_TEST_SANITIZERS)
   find_program(FLEXINV_CLANG clang)
   set(fuzz_defs "")
@@ -80,9 +81,25 @@ if(FLEXINV_TEST_SANITIZERS)
   endif()
   string(REPLACE ";" "\\;" fuzz_incs_arg "${fuzz_incs}")
   string(REPLACE ";" "\\;" fuzz_libs_arg "${fuzz_libs}")
-  add_test(NAME fuzz_api
-    COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/fuzz
-            -DCLANG=${FLEXINV_CLANG} -DDEFS=${fuzz_defs} -DINCS=${fuzz_incs_arg}
-            -DLIBS=${fuzz_libs_arg} -DSECONDS=45
-            -P ${CMAKE_CURRENT_SOURCE_DIR}/fuzz.cmake)
+  # flexinv_fuzz_test(x seconds [NOLIB] [tools/cli sources...]): tests/fuzz/fuzz_x.c,
+  # linked with the library sources unless NOLIB.
+  function(flexinv_fuzz_test name seconds)
+    set(cli ${ARGN})
+    set(lib ON)
+    if("${ARGV2}" STREQUAL "NOLIB")
+      list(REMOVE_AT cli 0)
+      set(lib OFF)
+    endif()
+    string(REPLACE ";" "\\;" cli "${cli}")
+    add_test(NAME fuzz_${name}
+      COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DTARGET=fuzz_${name}
+              -DWORK=${CMAKE_CURRENT_BINARY_DIR}/fuzz_${name} -DCLI_SOURCES=${cli} -DLIBRARY=${lib}
+              -DCLANG=${FLEXINV_CLANG} -DDEFS=${fuzz_defs} -DINCS=${fuzz_incs_arg}
+              -DLIBS=${fuzz_libs_arg} -DSECONDS=${seconds}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/fuzz.cmake)
+  endfunction()
+  flexinv_fuzz_test(api 45)
+  flexinv_fuzz_test(mtx 60 util.c sym.c io_mtx.c)
+  flexinv_fuzz_test(csv 60 NOLIB util.c io_csv.c)
+  flexinv_fuzz_test(ccx 60 util.c sym.c io_calculix.c)
 endif()

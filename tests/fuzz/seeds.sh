@@ -1,0 +1,63 @@
+#!/bin/sh
+# Writes the seed inputs of the reader targets (run by hand from the
+# repository root; never at build time): tests/fuzz/corpus_mtx, corpus_csv
+# and corpus_ccx get seed-* files made from the committed test data in
+# tests/data/cli (valid models and the malformed set of bad/). Each seed
+# stays under 4 KB: the CalculiX matrices of the cube (7.8 KB each) keep
+# their diagonal (which the reader requires for every equation) and the
+# columns of the first four equations. Regression inputs (regress-*) are added
+# by hand when a crash is fixed and are not touched here.
+set -eu
+d=tests/data/cli
+f=tests/fuzz
+rm -f "$f"/corpus_mtx/seed-* "$f"/corpus_csv/seed-* "$f"/corpus_ccx/seed-*
+mkdir -p "$f/corpus_mtx" "$f/corpus_csv" "$f/corpus_ccx"
+
+for m in "$d"/rod/*.mtx "$d"/bad/*.mtx; do
+  b=$(basename "$m" .mtx)
+  case "$m" in */bad/*) b="bad-$b" ;; esac
+  cp "$m" "$f/corpus_mtx/seed-$b"
+done
+for c in "$d"/rod/*.csv "$d"/bad/*.csv; do
+  b=$(basename "$c" .csv)
+  case "$c" in */bad/*) b="bad-$b" ;; esac
+  cp "$c" "$f/corpus_csv/seed-$b"
+done
+
+# CalculiX: JOB.inp \0 JOB.dof \0 JOB.sti \0 JOB.mas \0 part.inc (fuzz_ccx.c).
+job() { # name inp dof sti mas [inc]
+  out="$f/corpus_ccx/seed-$1"
+  {
+    cat "$2"; printf '\0'
+    cat "$3"; printf '\0'
+    if [ -n "$4" ]; then awk '$1 == $2 || $2 <= 4' "$4"; fi; printf '\0'
+    if [ -n "$5" ]; then awk '$1 == $2 || $2 <= 4' "$5"; fi
+    if [ -n "${6:-}" ]; then printf '\0'; cat "$6"; fi
+  } > "$out"
+}
+c=$d/ccx
+job cube "$c/cube.inp" "$c/cube.dof" "$c/cube.sti" "$c/cube.mas"
+job aniso "$c/aniso.inp" "$c/aniso.dof" "$c/aniso.sti" "$c/aniso.mas"
+job badsti "$c/badsti.inp" "$c/badsti.dof" "$c/badsti.sti" "$c/badsti.mas"
+job missing "$c/missing.inp" "$c/missing.dof" "" "$c/missing.mas"
+for b in bc partial unknown rot transform; do
+  job "$b" "$c/$b.inp" "$c/$b.dof" "" ""
+done
+sed 's|INPUT=inc/nodes.inc|INPUT=part.inc|' "$c/included.inp" > "$f/corpus_ccx/included.inp.tmp"
+job included "$f/corpus_ccx/included.inp.tmp" "$c/included.dof" "$c/included.sti" \
+  "$c/included.mas" "$c/inc/nodes.inc"
+rm -f "$f/corpus_ccx/included.inp.tmp"
+# Two nodes, complete small matrices (the whole read succeeds).
+{
+  printf '*NODE\n1, 0., 0., 0.\n2, 1., 0., 0.\n'
+  printf '*STEP\n*FREQUENCY, SOLVER=MATRIXSTORAGE\n*END STEP\n\0'
+  printf '1.1\n1.2\n1.3\n2.1\n2.2\n2.3\n\0'
+  printf '1 1 2.0\n1 4 -1.0\n2 2 1.0\n3 3 1.0\n4 4 2.0\n5 5 1.0\n6 6 1.0\n\0'
+  printf '1 1 0.33\n1 4 0.17\n2 2 0.33\n3 3 0.33\n4 4 0.33\n5 5 0.33\n6 6 0.33\n'
+} > "$f/corpus_ccx/seed-two_nodes"
+for s in "$f"/corpus_mtx/seed-* "$f"/corpus_csv/seed-* "$f"/corpus_ccx/seed-*; do
+  if [ "$(wc -c < "$s")" -ge 4096 ]; then
+    echo "seeds.sh: $s is 4 KB or more" >&2
+    exit 1
+  fi
+done
