@@ -67,6 +67,23 @@ endif()
 # The version macros against project(VERSION).
 target_compile_definitions(test_version PRIVATE FLEXINV_PROJECT_VERSION="${PROJECT_VERSION}")
 
+# Memcheck (valgrind) of the error paths: test_errors here, the malformed
+# CLI inputs in tests/cli. Any memory error or definite/indirect leak
+# fails (exit 99). OpenBLAS runs single-threaded, so no pool threads are
+# left at exit. Not in sanitizer builds: valgrind cannot run them.
+find_program(FLEXINV_VALGRIND valgrind DOC "valgrind, for the memcheck tests")
+if(FLEXINV_VALGRIND AND NOT FLEXINV_DEV_ASAN AND NOT FLEXINV_DEV_UBSAN)
+  set(FLEXINV_MEMCHECK ${FLEXINV_VALGRIND} --leak-check=full
+      --errors-for-leak-kinds=definite,indirect --error-exitcode=99 --num-callers=30
+      CACHE INTERNAL "valgrind command line of the memcheck tests")
+  add_test(NAME test_errors_memcheck COMMAND ${FLEXINV_MEMCHECK} $<TARGET_FILE:test_errors>)
+  set_tests_properties(test_errors_memcheck PROPERTIES
+    ENVIRONMENT "OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+else()
+  unset(FLEXINV_MEMCHECK CACHE)
+  message(STATUS "flexinv: memcheck tests off (valgrind not found, or a sanitizer build)")
+endif()
+
 # Bounded libFuzzer runs (clang) of the API and of the CLI readers, each
 # replaying its corpus tests/fuzz/corpus_<x> first.
 if(FLEXINV_TEST_SANITIZERS)

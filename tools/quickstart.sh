@@ -15,7 +15,7 @@ case "$what" in
 esac
 
 packages=(gcc make cmake pkg-config libblas-dev liblapack-dev liblapacke-dev libopenblas-dev
-          libsuitesparse-dev clang libclang-rt-14-dev calculix-ccx)
+          libsuitesparse-dev clang libclang-rt-14-dev calculix-ccx valgrind)
 if [ "$what" = mpi ]; then
   packages+=(petsc-dev slepc-dev)
 fi

@@ -31,6 +31,19 @@ add_test(NAME cli_errors
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:flexinv-cli>
           ${FLEXINV_CLI_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli_errors.work)
 
+# The same set under valgrind memcheck (FLEXINV_MEMCHECK, tests/CMakeLists.txt):
+# every run must also be free of memory errors and leaks. About a second of
+# CPU a case, so it runs with the other extended checks (FLEXINV_TEST_SANITIZERS)
+# and not again inside their sub-builds (tests/nosparse.cmake).
+if(FLEXINV_MEMCHECK AND FLEXINV_TEST_SANITIZERS)
+  list(JOIN FLEXINV_MEMCHECK " " memcheck)
+  add_test(NAME cli_errors_memcheck
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:flexinv-cli>
+            ${FLEXINV_CLI_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli_errors_memcheck.work)
+  set_tests_properties(cli_errors_memcheck PROPERTIES
+    ENVIRONMENT "VALGRIND=${memcheck};OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1" TIMEOUT 900)
+endif()
+
 add_test(NAME cli_level
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_level.sh $<TARGET_FILE:flexinv-cli>
           ${FLEXINV_CLI_DATA} ${CMAKE_CURRENT_BINARY_DIR}/cli_level.work)

@@ -6,26 +6,52 @@
 # to a full device (stdout and --output) is an output error (5) and the
 # device is written, not replaced.
 #   usage: cli_errors.sh FLEXINV DATA_DIR WORK_DIR
+# With VALGRIND set (a valgrind command line ending in its options, e.g.
+# "valgrind --leak-check=full --error-exitcode=99"), every run goes
+# through it with its report in WORK_DIR/valgrind.log: a memory error or
+# leak then changes the exit code and the case fails with the report.
+# The usage errors (exit 2) are skipped then: they read no input file,
+# and each start under valgrind costs about a second.
 set -u
 cli=$1
 data=$2
 W=$3
+VALGRIND=${VALGRIND:-}
 rm -rf "$W"
 mkdir -p "$W"
 cd "$data" || exit 1
 fail=0
 n=0
+# run ARGS...: the tool, under $VALGRIND when it is set.
+run() {
+  if [ -n "$VALGRIND" ]; then
+    rm -f "$W/valgrind.log"
+    # shellcheck disable=SC2086 # the options are meant to split
+    $VALGRIND --log-file="$W/valgrind.log" "$cli" "$@"
+  else
+    "$cli" "$@"
+  fi
+}
+# report: the valgrind log of the last run, if it found something.
+report() {
+  if [ -n "$VALGRIND" ] && [ -f "$W/valgrind.log" ] &&
+     grep -qE 'ERROR SUMMARY: [1-9]|(definitely|indirectly) lost: [1-9]' "$W/valgrind.log"; then
+    sed 's/^/    valgrind: /' "$W/valgrind.log"
+  fi
+}
 while IFS='|' read -r code expect args; do
   case "$code" in ''|'#'*) continue ;; esac
+  if [ -n "$VALGRIND" ] && [ "$code" = 2 ]; then continue; fi
   n=$((n + 1))
   rm -f "$W/out.json" "$W/out.fem" "$W/stderr"
   args=$(printf '%s' "$args" | sed "s|@W@|$W|g")
   expect=$(printf '%s' "$expect" | sed "s|@W@|$W|g")
   # shellcheck disable=SC2086 # the arguments are meant to split
-  "$cli" $args > "$W/stdout" 2> "$W/stderr"
+  run $args > "$W/stdout" 2> "$W/stderr"
   rc=$?
   if [ "$rc" != "$code" ]; then
-    echo "FAIL (exit $rc, want $code): $args"; sed 's/^/    /' "$W/stderr"; fail=$((fail + 1)); continue
+    echo "FAIL (exit $rc, want $code): $args"; sed 's/^/    /' "$W/stderr"; report
+    fail=$((fail + 1)); continue
   fi
   if [ -n "$expect" ] && ! grep -qF -- "$expect" "$W/stderr"; then
     echo "FAIL (message): $args"; echo "    want: $expect"; sed 's/^/    got:  /' "$W/stderr"
@@ -51,19 +77,19 @@ done < bad/cases.txt
 # A full device: the write fails (5) and the device stays a device.
 if [ -c /dev/full ]; then
   n=$((n + 2))
-  "$cli" eval --mass rod/M.mtx --stiffness rod/K.mtx --nodes rod/nodes.csv --layout ux --modes 3 \
+  run eval --mass rod/M.mtx --stiffness rod/K.mtx --nodes rod/nodes.csv --layout ux --modes 3 \
     > /dev/full 2> "$W/stderr"
   rc=$?
   if [ "$rc" != 5 ] || ! grep -qF 'standard output: write failed' "$W/stderr"; then
-    echo "FAIL (stdout to /dev/full: exit $rc)"; cat "$W/stderr"; fail=$((fail + 1))
+    echo "FAIL (stdout to /dev/full: exit $rc)"; cat "$W/stderr"; report; fail=$((fail + 1))
   fi
-  "$cli" eval --mass rod/M.mtx --stiffness rod/K.mtx --nodes rod/nodes.csv --layout ux --modes 3 \
+  run eval --mass rod/M.mtx --stiffness rod/K.mtx --nodes rod/nodes.csv --layout ux --modes 3 \
     --output /dev/full 2> "$W/stderr"
   rc=$?
   if [ "$rc" != 5 ] || ! [ -c /dev/full ]; then
     echo "FAIL (--output /dev/full: exit $rc, device kept: $([ -c /dev/full ] && echo yes || echo NO))"
-    cat "$W/stderr"; fail=$((fail + 1))
+    cat "$W/stderr"; report; fail=$((fail + 1))
   fi
 fi
-echo "cli_errors: $n cases, $fail failed"
+echo "cli_errors: $n cases, $fail failed${VALGRIND:+ (under valgrind)}"
 [ "$fail" = 0 ]
