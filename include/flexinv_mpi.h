@@ -85,7 +85,7 @@ typedef enum flexinv_mpi_inner {
 /** Default values of flexinv_mpi_settings. */
 #define FLEXINV_MPI_DEFAULT_INNER_RTOL 1e-12
 #define FLEXINV_MPI_DEFAULT_INNER_MAX_ITER 10000
-#define FLEXINV_MPI_DEFAULT_EIGEN_TOL 1e-10
+#define FLEXINV_MPI_DEFAULT_EIGEN_TOL 1e-8
 #define FLEXINV_MPI_DEFAULT_EIGEN_MAX_ITER 1000
 
 /** Settings of the distributed solve. Call flexinv_mpi_settings_default()
@@ -97,7 +97,8 @@ typedef struct flexinv_mpi_settings {
                                1e-12, range (0, 1e-4]; unused by the direct solver */
     int inner_max_iter;   /**< iteration cap of an iterative inner solve; default 10000, >= 1 */
     double eigen_tol;     /**< SLEPc's relative convergence tolerance before the
-                               refinement; default 1e-10, range (0, 1e-4] */
+                               refinement (which takes the modes to the rounding floor);
+                               default 1e-8, range (0, 1e-4] */
     int eigen_max_iter;   /**< SLEPc's restart cap; default 1000, >= 1 */
     int parallel_analysis; /**< non-zero: MUMPS orders the matrix in parallel with
                                 PT-Scotch (ICNTL(28) = 2, ICNTL(29) = 1) instead of on

@@ -58,10 +58,17 @@ struct flexinv_i_mpi_eig {
 static flexinv_status petsc_fail(flexinv_info *info, PetscErrorCode ierr, const char *what)
 {
     const char *text = NULL;
-    PetscErrorMessage(ierr, &text, NULL);
+    char *specific = NULL;
+    PetscErrorMessage(ierr, &text, &specific);
     info->backend_code = (flexinv_int)ierr;
-    return flexinv_i_fail(info, FLEXINV_E_BACKEND_FAILED, "%s failed (PETSc error %d: %s)", what,
-                          (int)ierr, text ? text : "unknown");
+    /* An inner solver that does not converge (CG to inner_rtol within
+     * inner_max_iter) surfaces through SLEPc as PETSc's "not converged". */
+    flexinv_status st =
+        ierr == PETSC_ERR_NOT_CONVERGED ? FLEXINV_E_NO_CONVERGENCE : FLEXINV_E_BACKEND_FAILED;
+    return flexinv_i_fail(info, st, "%s failed (PETSc error %d: %s)", what, (int)ierr,
+                          specific && *specific ? specific
+                          : text                ? text
+                                                : "see PETSc's error codes");
 }
 
 #define P_TRY(call)                                                                                \
@@ -385,7 +392,13 @@ flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B, flexinv_i
 {
     flexinv_i_mpi_dist *d = e->d;
     flexinv_status st = FLEXINV_OK;
-    double *tmp = flexinv_i_alloc_mat(d->mem, d->nloc ? d->nloc : 1, 1);
+    const flexinv_int nl = d->nloc ? d->nloc : 1;
+    /* The direct solver takes the k vectors as one block (MUMPS solves
+     * multiple right-hand sides reading its factor once); the iterative one
+     * column by column. */
+    const int block = !e->iterative && k > 1;
+    double *tmp = flexinv_i_alloc_mat(d->mem, nl, block ? k : 1);
+    Mat Bm = NULL, Xm = NULL;
     if (!tmp) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for a solve");
     }
@@ -393,6 +406,23 @@ flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B, flexinv_i
     if (st != FLEXINV_OK) {
         flexinv_i_free(d->mem, tmp);
         return st;
+    }
+    if (block) {
+        P_TRY(MatCreateDense(d->comm, (PetscInt)d->nloc, PETSC_DECIDE, (PetscInt)d->n,
+                             (PetscInt)k, B, &Bm));
+        P_TRY(MatCreateDense(d->comm, (PetscInt)d->nloc, PETSC_DECIDE, (PetscInt)d->n,
+                             (PetscInt)k, tmp, &Xm));
+        P_TRY(KSPMatSolve(e->ksp, Bm, Xm));
+        KSPConvergedReason why;
+        P_TRY(KSPGetConvergedReason(e->ksp, &why));
+        if (why < 0) {
+            st = flexinv_i_fail(info, FLEXINV_E_NO_CONVERGENCE,
+                                "inner block solve failed (KSP reason %d)", (int)why);
+            goto out;
+        }
+        memcpy(B, tmp, sizeof(double) * (size_t)d->nloc * (size_t)k);
+        e->solves += k;
+        goto out;
     }
     for (flexinv_int j = 0; j < k; j++) {
         double *bj = B + (size_t)j * (size_t)d->nloc;
@@ -411,6 +441,8 @@ flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B, flexinv_i
         memcpy(bj, tmp, sizeof(double) * (size_t)d->nloc);
     }
 out:
+    MatDestroy(&Bm);
+    MatDestroy(&Xm);
     flexinv_i_free(d->mem, tmp);
     return st;
 }
