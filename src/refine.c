@@ -417,9 +417,12 @@ flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_factor *f, flexinv_i
                  * bounds are computed for exactly what is returned). */
                 break;
             }
-            /* At the floor already: a further step cannot do better (it is
-             * a measured floor, so the bounds stay those of this iterate). */
-            if (m == 0 || cur <= 4.0 * DBL_EPSILON * DBL_EPSILON || over <= 8.0) {
+            /* Near the estimated floor after at least one correction: a
+             * further step cannot do much better. The estimate is good to a
+             * few times either way, so the first correction always runs:
+             * the Lanczos vectors can look converged by rho and still carry
+             * double-precision errors that M_of shows. */
+            if (m == 0 || cur <= 4.0 * DBL_EPSILON * DBL_EPSILON || (steps >= 1 && over <= 3.0)) {
                 break;
             }
             if (steps >= ctx->set.max_refine) {
