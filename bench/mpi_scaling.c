@@ -38,13 +38,13 @@ static double now(void)
 }
 
 typedef struct model {
-    int64_t n_nodes, N;
+    int64_t     n_nodes, N;
     const char *layout;
-    double *xyz;
-    int64_t *kp, *ki, *mp, *mi;
-    double *kv, *mv;
-    int64_t nb;
-    int64_t *bnd;
+    double     *xyz;
+    int64_t    *kp, *ki, *mp, *mi;
+    double     *kv, *mv;
+    int64_t     nb;
+    int64_t    *bnd;
 } model;
 
 static void model_free(model *g)
@@ -82,8 +82,8 @@ static void span(int64_t i, int64_t p, int *d0, int *cnt)
 static void gen_brick(int nx, int ny, int nz, model *g)
 {
     const int64_t px = nx + 1, py = ny + 1, pz = nz + 1, nn = px * py * pz, N = 3 * nn;
-    const double hx = 4.0 / nx, hy = 1.0 / ny, hz = 1.0 / nz;
-    double Ke[24][24], Me[8][8];
+    const double  hx = 4.0 / nx, hy = 1.0 / ny, hz = 1.0 / nz;
+    double        Ke[24][24], Me[8][8];
     hex_box(hx, hy, hz, Ke, Me);
     memset(g, 0, sizeof *g);
     g->n_nodes = nn;
@@ -98,7 +98,7 @@ static void gen_brick(int nx, int ny, int nz, model *g)
         for (int64_t Y = 0; Y < py; Y++) {
             for (int64_t Z = 0; Z < pz; Z++) {
                 int64_t a = X * py * pz + Y * pz + Z;
-                int dx, cx, dy, cy, dz, cz;
+                int     dx, cx, dy, cy, dz, cz;
                 span(X, px, &dx, &cx);
                 span(Y, py, &dy, &cy);
                 span(Z, pz, &dz, &cz);
@@ -126,7 +126,7 @@ static void gen_brick(int nx, int ny, int nz, model *g)
         for (int64_t Y = 0; Y < py; Y++) {
             for (int64_t Z = 0; Z < pz; Z++) {
                 int64_t a = X * py * pz + Y * pz + Z;
-                int dx, cx, dy, cy, dz, cz;
+                int     dx, cx, dy, cy, dz, cz;
                 span(X, px, &dx, &cx);
                 span(Y, py, &dy, &cy);
                 span(Z, pz, &dz, &cz);
@@ -135,7 +135,8 @@ static void gen_brick(int nx, int ny, int nz, model *g)
                     for (int i = 0; i < cx; i++) {
                         for (int j = 0; j < cy; j++) {
                             for (int k = 0; k < cz; k++) {
-                                int64_t b = (X + dx + i) * py * pz + (Y + dy + j) * pz + (Z + dz + k);
+                                int64_t b =
+                                    (X + dx + i) * py * pz + (Y + dy + j) * pz + (Z + dz + k);
                                 for (int d = 0; d < 3; d++) {
                                     g->ki[q++] = 3 * b + d;
                                 }
@@ -160,7 +161,7 @@ static void gen_brick(int nx, int ny, int nz, model *g)
                 }
                 for (int a = 0; a < 8; a++) {
                     int64_t na = P[a][0] * py * pz + P[a][1] * pz + P[a][2];
-                    int dx, cx, dy, cy, dz, cz;
+                    int     dx, cx, dy, cy, dz, cz;
                     span(P[a][0], px, &dx, &cx);
                     span(P[a][1], py, &dy, &cy);
                     span(P[a][2], pz, &dz, &cz);
@@ -191,7 +192,7 @@ static void gen_brick(int nx, int ny, int nz, model *g)
 static void gen_rod(int64_t ne, model *g)
 {
     const int64_t N = ne + 1;
-    const double l = 1.0 / (double)ne;
+    const double  l = 1.0 / (double)ne;
     memset(g, 0, sizeof *g);
     g->n_nodes = N;
     g->N = N;
@@ -250,8 +251,8 @@ static void to_model(const model *g, flexinv_model *mdl)
 /* Peak resident set in MB (VmHWM), and its reset. */
 static double hwm_mb(void)
 {
-    FILE *f = fopen("/proc/self/status", "r");
-    char line[256];
+    FILE  *f = fopen("/proc/self/status", "r");
+    char   line[256];
     double kb = -1.0;
     while (f && fgets(line, sizeof line, f)) {
         if (strncmp(line, "VmHWM:", 6) == 0) {
@@ -282,9 +283,9 @@ static int usage(void)
 
 int main(int argc, char **argv)
 {
-    int single = argc > 1 && strcmp(argv[1], "single") == 0;
+    int    single = argc > 1 && strcmp(argv[1], "single") == 0;
     char **a = argv + single;
-    int na = argc - single;
+    int    na = argc - single;
     if (na < 4) {
         return usage();
     }
@@ -317,7 +318,7 @@ int main(int argc, char **argv)
     s.n_modes = m;
     flexinv_ctx *ctx = NULL;
     flexinv_info ic, info;
-    int st;
+    int          st;
     if (single) {
         double tc = now();
         st = flexinv_create(&ctx, &mdl, &s, &ic);
@@ -372,7 +373,7 @@ int main(int argc, char **argv)
         MPI_Finalize();
         return 1;
     }
-    double mine[6] = {t_create, t_compute, info.t_factor, info.t_eigen, hwm_create, hwm_mb()};
+    double  mine[6] = {t_create, t_compute, info.t_factor, info.t_eigen, hwm_create, hwm_mb()};
     double *all = (double *)xmalloc(sizeof mine * (size_t)size);
     MPI_Gather(mine, 6, MPI_DOUBLE, all, 6, MPI_DOUBLE, 0, MPI_COMM_WORLD);
     if (rank == 0) {

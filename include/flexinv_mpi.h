@@ -92,14 +92,14 @@ typedef enum flexinv_mpi_inner {
  *  first. The numerical settings (modes, normalisation, method, outputs,
  *  level, max_refine) are the context's flexinv_settings. */
 typedef struct flexinv_mpi_settings {
-    int inner;            /**< a flexinv_mpi_inner; default FLEXINV_MPI_INNER_DIRECT */
-    double inner_rtol;    /**< relative residual of the iterative inner solves; default
-                               1e-12, range (0, 1e-4]; unused by the direct solver */
-    int inner_max_iter;   /**< iteration cap of an iterative inner solve; default 10000, >= 1 */
-    double eigen_tol;     /**< SLEPc's relative convergence tolerance before the
-                               refinement (which takes the modes to the rounding floor);
-                               default 1e-8, range (0, 1e-4] */
-    int eigen_max_iter;   /**< SLEPc's restart cap; default 1000, >= 1 */
+    int    inner;          /**< a flexinv_mpi_inner; default FLEXINV_MPI_INNER_DIRECT */
+    double inner_rtol;     /**< relative residual of the iterative inner solves; default
+                                1e-12, range (0, 1e-4]; unused by the direct solver */
+    int    inner_max_iter; /**< iteration cap of an iterative inner solve; default 10000, >= 1 */
+    double eigen_tol;      /**< SLEPc's relative convergence tolerance before the
+                                refinement (which takes the modes to the rounding floor);
+                                default 1e-8, range (0, 1e-4] */
+    int eigen_max_iter;    /**< SLEPc's restart cap; default 1000, >= 1 */
     int parallel_analysis; /**< non-zero: MUMPS orders the matrix in parallel with
                                 PT-Scotch (ICNTL(28) = 2, ICNTL(29) = 1) instead of on
                                 one rank; default 0 (MUMPS decides, sequential here) */
@@ -169,7 +169,7 @@ FLEXINV_API flexinv_status flexinv_create_mpi(flexinv_ctx **ctx, const flexinv_m
  */
 FLEXINV_API flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
                                                const flexinv_mpi_settings *mpi_settings,
-                                               flexinv_info *info);
+                                               flexinv_info               *info);
 
 #ifdef __cplusplus
 }

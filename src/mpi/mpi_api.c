@@ -103,7 +103,7 @@ static flexinv_status bcast_bytes(void *buf, size_t bytes, int root, MPI_Comm co
     const size_t chunk = (size_t)1 << 30;
     for (size_t off = 0; off < bytes; off += chunk) {
         size_t len = bytes - off < chunk ? bytes - off : chunk;
-        int rc = MPI_Bcast((char *)buf + off, (int)len, MPI_BYTE, root, comm);
+        int    rc = MPI_Bcast((char *)buf + off, (int)len, MPI_BYTE, root, comm);
         if (rc != MPI_SUCCESS) {
             return flexinv_i_mpi_fail(info, rc, "MPI_Bcast");
         }
@@ -140,8 +140,8 @@ static void head_of(const flexinv_matrix *a, mat_head *h)
 typedef struct model_copy {
     flexinv_i_mem mem;
     flexinv_model m;
-    void *blk[12];
-    int nblk;
+    void         *blk[12];
+    int           nblk;
 } model_copy;
 
 static void *take_blk(model_copy *c, size_t bytes)
@@ -184,7 +184,7 @@ flexinv_status flexinv_create_mpi(flexinv_ctx **out, const flexinv_model *model,
 
     /* Header: sizes of everything the root's model holds. */
     long long head[16] = {0};
-    mat_head hm, hk;
+    mat_head  hm, hk;
     memset(&hm, 0, sizeof hm);
     memset(&hk, 0, sizeof hk);
     if (is_root) {
@@ -265,9 +265,9 @@ flexinv_status flexinv_create_mpi(flexinv_ctx **out, const flexinv_model *model,
         mdl.n_nodes = (flexinv_int)head[1];
         mdl.n_boundary = (flexinv_int)head[4];
         mdl.n_basis = (flexinv_int)head[7];
-        mat_head *hh[2] = {&hm, &hk};
+        mat_head       *hh[2] = {&hm, &hk};
         flexinv_matrix *mm[2] = {&mdl.mass, &mdl.stiffness};
-        int ok = 1;
+        int             ok = 1;
         ok &= !head[2] || (mdl.coords = take_blk(&cp, sizeof(double) * (size_t)head[2])) != NULL;
         ok &= !head[3] || (mdl.layout = take_blk(&cp, (size_t)head[3])) != NULL;
         ok &= !head[5] ||
@@ -280,10 +280,12 @@ flexinv_status flexinv_create_mpi(flexinv_ctx **out, const flexinv_model *model,
             mm[a]->triangle = (int)hh[a]->triangle;
             ok &= !hh[a]->nval ||
                   (mm[a]->values = take_blk(&cp, sizeof(double) * (size_t)hh[a]->nval)) != NULL;
-            ok &= !hh[a]->ncol || (mm[a]->colptr = take_blk(&cp, sizeof(flexinv_int) *
-                                                                    (size_t)hh[a]->ncol)) != NULL;
-            ok &= !hh[a]->nrow || (mm[a]->rowind = take_blk(&cp, sizeof(flexinv_int) *
-                                                                    (size_t)hh[a]->nrow)) != NULL;
+            ok &=
+                !hh[a]->ncol ||
+                (mm[a]->colptr = take_blk(&cp, sizeof(flexinv_int) * (size_t)hh[a]->ncol)) != NULL;
+            ok &=
+                !hh[a]->nrow ||
+                (mm[a]->rowind = take_blk(&cp, sizeof(flexinv_int) * (size_t)hh[a]->nrow)) != NULL;
         }
         if (!ok) {
             st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the broadcast model");
@@ -293,7 +295,7 @@ flexinv_status flexinv_create_mpi(flexinv_ctx **out, const flexinv_model *model,
     if (st == FLEXINV_OK) {
         struct {
             const void *p;
-            size_t bytes;
+            size_t      bytes;
         } arr[] = {
             {mdl.coords, sizeof(double) * (size_t)head[2]},
             {mdl.layout, (size_t)head[3]},
@@ -338,32 +340,43 @@ flexinv_status flexinv_create_mpi(flexinv_ctx **out, const flexinv_model *model,
 static flexinv_status check_same(const flexinv_ctx *ctx, MPI_Comm comm, flexinv_info *info)
 {
     const flexinv_settings *s = &ctx->set;
-    long long v[14] = {ctx->n,
-                       ctx->n_i,
-                       ctx->r,
-                       ctx->ndpn,
-                       s->n_modes,
-                       (long long)flexinv_i_level_outputs(s),
-                       s->level,
-                       s->normalization,
-                       s->norm_node,
-                       s->norm_component,
-                       s->method,
-                       s->max_refine,
+    const long long entries = (long long)(ctx->Kii.colptr[ctx->n_i] + ctx->Mii.colptr[ctx->n_i]);
+    long long       v[14] = {ctx->n,
+                             ctx->n_i,
+                             ctx->r,
+                             ctx->ndpn,
+                             s->n_modes,
+                             (long long)flexinv_i_level_outputs(s),
+                             s->level,
+                             s->normalization,
+                             s->norm_node,
+                             s->norm_component,
+                             s->method,
+                             s->max_refine,
                        ctx->basis ? ctx->n_basis : -1,
-                       (long long)ctx->Kii.colptr[ctx->n_i] + ctx->Mii.colptr[ctx->n_i]};
-    long long lo[14], hi[14];
-    int rc = MPI_Allreduce(v, lo, 14, MPI_LONG_LONG, MPI_MIN, comm);
+                             entries};
+    long long       lo[14], hi[14];
+    int             rc = MPI_Allreduce(v, lo, 14, MPI_LONG_LONG, MPI_MIN, comm);
     if (rc == MPI_SUCCESS) {
         rc = MPI_Allreduce(v, hi, 14, MPI_LONG_LONG, MPI_MAX, comm);
     }
     if (rc != MPI_SUCCESS) {
         return flexinv_i_mpi_fail(info, rc, "MPI_Allreduce");
     }
-    static const char *const what[14] = {
-        "dofs",   "interior dofs",  "rigid components", "dofs per node", "n_modes",
-        "outputs", "level",         "normalization",    "norm_node",     "norm_component",
-        "method", "max_refine",     "caller basis",     "entries of K_II and M_II"};
+    static const char *const what[14] = {"dofs",
+                                         "interior dofs",
+                                         "rigid components",
+                                         "dofs per node",
+                                         "n_modes",
+                                         "outputs",
+                                         "level",
+                                         "normalization",
+                                         "norm_node",
+                                         "norm_component",
+                                         "method",
+                                         "max_refine",
+                                         "caller basis",
+                                         "entries of K_II and M_II"};
     for (int i = 0; i < 14; i++) {
         if (lo[i] != hi[i]) {
             return flexinv_i_fail(info, FLEXINV_E_DIM,
@@ -381,10 +394,10 @@ static flexinv_status normalize(const flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
                                 flexinv_info *info)
 {
     const flexinv_int m = md->m, n = d->nloc;
-    flexinv_i_mem *mem = d->mem;
-    flexinv_status st = FLEXINV_OK;
-    flexinv_int *imax = (flexinv_int *)flexinv_i_alloc(mem, sizeof(flexinv_int) * (size_t)m);
-    double *xmax = flexinv_i_alloc_mat(mem, m, 3);
+    flexinv_i_mem    *mem = d->mem;
+    flexinv_status    st = FLEXINV_OK;
+    flexinv_int      *imax = (flexinv_int *)flexinv_i_alloc(mem, sizeof(flexinv_int) * (size_t)m);
+    double           *xmax = flexinv_i_alloc_mat(mem, m, 3);
     flexinv_i_dd *acc = (flexinv_i_dd *)flexinv_i_alloc(mem, sizeof(flexinv_i_dd) * 2 * (size_t)m);
     if (!imax || !xmax || !acc) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the normalisation");
@@ -393,7 +406,7 @@ static flexinv_status normalize(const flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
         (st = flexinv_i_mpi_max_index(d, md->X, m, imax, xmax, info)) != FLEXINV_OK) {
         goto out;
     }
-    double *xmx = xmax + m, *xt = xmx + m;
+    double     *xmx = xmax + m, *xt = xmx + m;
     flexinv_int tdof = -1;
     if (ctx->set.normalization == FLEXINV_NORM_DOF) {
         flexinv_int g = ctx->set.norm_node * ctx->ndpn + ctx->slot[ctx->set.norm_component];
@@ -463,12 +476,12 @@ out:
 /* invariants.c's flexinv_i_scale_modes on the own rows: the rounding
  * e = fl(c x) - c x of the scaled vector, exactly by FMA, enters the angle
  * bound through its K-norm; then X and its products are scaled. */
-static flexinv_status scale_modes(flexinv_i_mpi_dist *d, flexinv_i_mpi_modes *md,
-                                  const double *c, flexinv_info *info)
+static flexinv_status scale_modes(flexinv_i_mpi_dist *d, flexinv_i_mpi_modes *md, const double *c,
+                                  flexinv_info *info)
 {
     const flexinv_int m = md->m, n = d->nloc;
-    flexinv_i_mem *mem = d->mem;
-    flexinv_status st = FLEXINV_OK;
+    flexinv_i_mem    *mem = d->mem;
+    flexinv_status    st = FLEXINV_OK;
     double *E = flexinv_i_alloc_mat(mem, n ? n : 1, 3 * m), *red = flexinv_i_alloc_mat(mem, m, 1);
     flexinv_i_dd *acc = (flexinv_i_dd *)flexinv_i_alloc(mem, sizeof(flexinv_i_dd) * (size_t)m);
     if (!E || !red || !acc) {
@@ -522,15 +535,15 @@ out:
 /* M_ff, K_ff (m x m) and M_of (r x m) in one reduction: each entry a
  * double-double sum over the own rows, added in rank order. */
 static flexinv_status products(const flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
-                               const flexinv_i_mpi_modes *md, double *Mff, double *Kff,
-                               double *Mof, flexinv_info *info)
+                               const flexinv_i_mpi_modes *md, double *Mff, double *Kff, double *Mof,
+                               flexinv_info *info)
 {
     const flexinv_int m = md->m, n = d->nloc, r = ctx->r, N = ctx->n_i, lo = d->lo;
     const flexinv_int tri = m * (m + 1) / 2, count = 2 * tri + r * m;
-    flexinv_i_mem *mem = d->mem;
-    flexinv_status st = FLEXINV_OK;
+    flexinv_i_mem    *mem = d->mem;
+    flexinv_status    st = FLEXINV_OK;
     flexinv_i_dd *acc = (flexinv_i_dd *)flexinv_i_alloc(mem, sizeof(flexinv_i_dd) * (size_t)count);
-    double *red = flexinv_i_alloc_mat(mem, count, 1);
+    double       *red = flexinv_i_alloc_mat(mem, count, 1);
     if (!acc || !red) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the products");
     }
@@ -621,7 +634,7 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
     if (st != FLEXINV_OK) {
         return st;
     }
-    const double t0 = flexinv_i_now();
+    const double         t0 = flexinv_i_now();
     flexinv_mpi_settings ms;
     if (mpi_settings) {
         ms = *mpi_settings;
@@ -640,16 +653,16 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
     const unsigned o = flexinv_i_level_outputs(&ctx->set);
     const unsigned mode_outputs = FLEXINV_OUT_M_OF | FLEXINV_OUT_M_FF | FLEXINV_OUT_K_FF |
                                   FLEXINV_OUT_OMEGA | FLEXINV_OUT_PHI | FLEXINV_OUT_HIGHER;
-    const int need_modes = (o & mode_outputs) != 0;
+    const int         need_modes = (o & mode_outputs) != 0;
     const flexinv_int n = ctx->n_i, r = ctx->r;
     const flexinv_int m = !need_modes ? 0 : ctx->basis ? ctx->n_basis : ctx->set.n_modes;
-    const int eigen = need_modes && !ctx->basis && m > 0;
+    const int         eigen = need_modes && !ctx->basis && m > 0;
     if (m == 0) {
         /* Nothing to distribute: I_o, R and empty mode blocks. */
         return flexinv_i_mpi_agree(comm, flexinv_compute(ctx, info), info);
     }
     flexinv_i_mem *mem = &ctx->mem;
-    int hstruct = -1;
+    int            hstruct = -1;
     st = flexinv_i_check_modes(ctx, &ctx->set, info);
     if (st == FLEXINV_OK && (o & FLEXINV_OUT_HIGHER)) {
         st = flexinv_i_higher_structure(ctx, &hstruct, info);
@@ -671,13 +684,13 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
     flexinv_i_mpi_dist d;
     memset(&d, 0, sizeof d);
     flexinv_i_mpi_eig *eig = NULL;
-    flexinv_result res;
+    flexinv_result     res;
     memset(&res, 0, sizeof res);
     flexinv_i_mpi_modes md;
     memset(&md, 0, sizeof md);
-    double *block = NULL, *scratch = NULL, *full = NULL, *X0 = NULL, *lam0 = NULL;
+    double      *block = NULL, *scratch = NULL, *full = NULL, *X0 = NULL, *lam0 = NULL;
     flexinv_int *tdof = NULL;
-    size_t count = flexinv_i_mpi_layout(ctx, &res, NULL, m, eigen);
+    size_t       count = flexinv_i_mpi_layout(ctx, &res, NULL, m, eigen);
     block = flexinv_i_alloc_mat(mem, (flexinv_int)count, 1);
     if (!block) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the result (%zu doubles)", count);
@@ -692,10 +705,11 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
         /* Own rows of X and its four products, 13 per-mode arrays,
          * M_ff, K_ff, M_of, the |x_t| of the bounds. */
         size_t nm = (size_t)nl * (size_t)m;
-        scratch = flexinv_i_alloc_mat(mem, (flexinv_int)(5 * nm + 14 * (size_t)m +
-                                                         2 * (size_t)m * (size_t)m +
-                                                         (size_t)r * (size_t)m),
-                                      1);
+        scratch =
+            flexinv_i_alloc_mat(mem,
+                                (flexinv_int)(5 * nm + 14 * (size_t)m + 2 * (size_t)m * (size_t)m +
+                                              (size_t)r * (size_t)m),
+                                1);
         tdof = (flexinv_int *)flexinv_i_alloc(mem, sizeof(flexinv_int) * (size_t)m);
         if (!scratch || !tdof) {
             st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for %lld modes of %lld rows",
@@ -784,7 +798,7 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
             }
             double *tmp = flexinv_i_alloc_mat(mem, m, 1);
             int rc = tmp ? MPI_Allreduce(xt, tmp, (int)m, MPI_DOUBLE, MPI_SUM, comm) : MPI_SUCCESS;
-            st = !tmp ? flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory")
+            st = !tmp                ? flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory")
                  : rc != MPI_SUCCESS ? flexinv_i_mpi_fail(info, rc, "MPI_Allreduce")
                                      : FLEXINV_OK;
             if (tmp) {
@@ -898,8 +912,8 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
         memcpy((double *)res.rel_residual, md.rel_residual, sizeof(double) * (size_t)m);
         memcpy((double *)res.lambda_bound, md.lambda_bound, sizeof(double) * (size_t)m);
         memcpy((double *)res.angle_bound, md.angle_bound, sizeof(double) * (size_t)m);
-        bounds(&md, tdof, xt, r, res.M_of, Mff, (double *)res.M_of_bound,
-               (double *)res.M_ff_bound, cscale);
+        bounds(&md, tdof, xt, r, res.M_of, Mff, (double *)res.M_of_bound, (double *)res.M_ff_bound,
+               cscale);
     }
     info->t_diagnostics = flexinv_i_now() - td;
 

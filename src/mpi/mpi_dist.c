@@ -34,7 +34,7 @@
 flexinv_status flexinv_i_mpi_fail(flexinv_info *info, int mpi_code, const char *what)
 {
     char buf[MPI_MAX_ERROR_STRING];
-    int len = 0;
+    int  len = 0;
     if (MPI_Error_string(mpi_code, buf, &len) != MPI_SUCCESS) {
         snprintf(buf, sizeof buf, "MPI error %d", mpi_code);
     }
@@ -114,7 +114,8 @@ static flexinv_status copy_rows(flexinv_i_mpi_dist *d, const flexinv_i_csc *A,
     const flexinv_int lo = d->lo, hi = d->lo + d->nloc;
     const flexinv_int base = A->colptr[lo], nnz = A->colptr[hi] - base;
     out->ptr = (flexinv_int *)flexinv_i_alloc(d->mem, sizeof(flexinv_int) * (size_t)(d->nloc + 1));
-    out->col = (flexinv_int *)flexinv_i_alloc(d->mem, sizeof(flexinv_int) * (size_t)(nnz ? nnz : 1));
+    out->col =
+        (flexinv_int *)flexinv_i_alloc(d->mem, sizeof(flexinv_int) * (size_t)(nnz ? nnz : 1));
     out->val = flexinv_i_alloc_mat(d->mem, nnz ? nnz : 1, 1);
     if (!out->ptr || !out->col || !out->val) {
         return FLEXINV_E_NOMEM;
@@ -181,8 +182,8 @@ flexinv_status flexinv_i_mpi_dist_setup(flexinv_ctx *ctx, MPI_Comm comm, flexinv
     for (flexinv_int g = 0; g < n; g++) {
         d->nghost += mark[g];
     }
-    d->ghost = (flexinv_int *)flexinv_i_alloc(d->mem,
-                                              sizeof(flexinv_int) * (size_t)(d->nghost ? d->nghost : 1));
+    d->ghost = (flexinv_int *)flexinv_i_alloc(d->mem, sizeof(flexinv_int) *
+                                                          (size_t)(d->nghost ? d->nghost : 1));
     if (!d->ghost) {
         st = FLEXINV_E_NOMEM;
         goto out;
@@ -297,11 +298,10 @@ flexinv_status flexinv_i_mpi_matvec_dd(flexinv_i_mpi_dist *d, const flexinv_i_mp
     int *sc = d->sdispl + P, *sd = sc + P, *rc = sd + P, *rd = rc + P;
     for (flexinv_int c0 = 0; c0 < k; c0 += chunk) {
         const flexinv_int kc = k - c0 < chunk ? k - c0 : chunk;
-        const double *Xc = X + (size_t)c0 * (size_t)d->nloc;
+        const double     *Xc = X + (size_t)c0 * (size_t)d->nloc;
         for (flexinv_int i = 0; i < d->nsend; i++) {
             for (flexinv_int c = 0; c < kc; c++) {
-                d->sbuf[(size_t)i * (size_t)kc + (size_t)c] =
-                    Xc[d->sidx[i] + c * d->nloc];
+                d->sbuf[(size_t)i * (size_t)kc + (size_t)c] = Xc[d->sidx[i] + c * d->nloc];
             }
         }
         for (int q = 0; q < P; q++) {
@@ -318,15 +318,14 @@ flexinv_status flexinv_i_mpi_matvec_dd(flexinv_i_mpi_dist *d, const flexinv_i_mp
     return FLEXINV_OK;
 }
 
-flexinv_status flexinv_i_mpi_sum(flexinv_i_mpi_dist *d, const flexinv_i_dd *part,
-                                 flexinv_int count, double *out_hi, double *out_lo,
-                                 flexinv_info *info)
+flexinv_status flexinv_i_mpi_sum(flexinv_i_mpi_dist *d, const flexinv_i_dd *part, flexinv_int count,
+                                 double *out_hi, double *out_lo, flexinv_info *info)
 {
     if (count == 0) {
         return FLEXINV_OK;
     }
     flexinv_status st = FLEXINV_OK;
-    double *mine = NULL, *all = NULL;
+    double        *mine = NULL, *all = NULL;
     if (2 * count > INT_MAX / d->size) {
         st = flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "reduction of %lld values too large",
                             (long long)count);
@@ -363,7 +362,7 @@ flexinv_status flexinv_i_mpi_allgather(flexinv_i_mpi_dist *d, const double *Xloc
                               (long long)d->n);
     }
     const int P = d->size;
-    int *cnt = d->sdispl + P, *dsp = cnt + P;
+    int      *cnt = d->sdispl + P, *dsp = cnt + P;
     for (int q = 0; q < P; q++) {
         cnt[q] = (int)(d->starts[q + 1] - d->starts[q]);
         dsp[q] = (int)d->starts[q];
@@ -383,9 +382,10 @@ flexinv_status flexinv_i_mpi_max_index(flexinv_i_mpi_dist *d, const double *X, f
      * |x_i| (a maximum is exact in any order), then the lowest index within
      * a relative 1e-8 of it, then that entry (added to exact zeros). */
     const flexinv_int n = d->nloc;
-    flexinv_status st = FLEXINV_OK;
-    double *a = flexinv_i_alloc_mat(d->mem, m ? m : 1, 2);
-    long long *ix = (long long *)flexinv_i_alloc(d->mem, sizeof(long long) * 2 * (size_t)(m ? m : 1));
+    flexinv_status    st = FLEXINV_OK;
+    double           *a = flexinv_i_alloc_mat(d->mem, m ? m : 1, 2);
+    long long        *ix =
+        (long long *)flexinv_i_alloc(d->mem, sizeof(long long) * 2 * (size_t)(m ? m : 1));
     if (!a || !ix) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory");
     }

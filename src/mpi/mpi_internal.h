@@ -20,41 +20,39 @@
 typedef struct flexinv_i_mpi_rows {
     flexinv_int *ptr; /* nloc + 1 */
     flexinv_int *col; /* ptr[nloc] */
-    double *val;      /* ptr[nloc] */
+    double      *val; /* ptr[nloc] */
 } flexinv_i_mpi_rows;
 
 typedef struct flexinv_i_mpi_dist {
-    MPI_Comm comm;
-    int rank, size;
-    flexinv_i_mem *mem;
-    flexinv_int n;       /* interior dofs */
-    flexinv_int lo, nloc; /* first own row, own rows */
-    flexinv_int *starts; /* size + 1 first rows */
+    MPI_Comm           comm;
+    int                rank, size;
+    flexinv_i_mem     *mem;
+    flexinv_int        n;        /* interior dofs */
+    flexinv_int        lo, nloc; /* first own row, own rows */
+    flexinv_int       *starts;   /* size + 1 first rows */
     flexinv_i_mpi_rows K, M;
     /* Ghosts: off-block columns of the own rows of K_II or M_II, sorted. */
-    flexinv_int nghost;
+    flexinv_int  nghost;
     flexinv_int *ghost;
-    int *rcount, *rdispl; /* ghosts owned by each rank (segments of ghost) */
-    int *scount, *sdispl; /* own rows each rank needs */
-    flexinv_int *sidx;    /* those rows (local indices), grouped by rank */
-    flexinv_int nsend;
-    double *gbuf, *sbuf;  /* exchange buffers, sized for gcap columns */
-    flexinv_int gcap;
+    int         *rcount, *rdispl; /* ghosts owned by each rank (segments of ghost) */
+    int         *scount, *sdispl; /* own rows each rank needs */
+    flexinv_int *sidx;            /* those rows (local indices), grouped by rank */
+    flexinv_int  nsend;
+    double      *gbuf, *sbuf; /* exchange buffers, sized for gcap columns */
+    flexinv_int  gcap;
 } flexinv_i_mpi_dist;
 
 /* Contiguous blocks of the interior rows; ghost lists and the exchange
  * plan (collective). */
 FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_dist_setup(flexinv_ctx *ctx, MPI_Comm comm,
-                                                       flexinv_i_mpi_dist *d,
-                                                       flexinv_info *info);
-FLEXINV_HIDDEN void flexinv_i_mpi_dist_free(flexinv_i_mpi_dist *d);
+                                                       flexinv_i_mpi_dist *d, flexinv_info *info);
+FLEXINV_HIDDEN void           flexinv_i_mpi_dist_free(flexinv_i_mpi_dist *d);
 /* (A X) on the own rows in double-double for k columns of the own rows
  * (X: nloc x k, column-major): ghosts exchanged, then the rows' sums in
  * the order of the CSC, as flexinv_i_matvec_dd forms them (collective). */
-FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_matvec_dd(flexinv_i_mpi_dist *d,
-                                                      const flexinv_i_mpi_rows *A,
-                                                      const double *X, flexinv_int k,
-                                                      double *Yhi, double *Ylo,
+FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_matvec_dd(flexinv_i_mpi_dist       *d,
+                                                      const flexinv_i_mpi_rows *A, const double *X,
+                                                      flexinv_int k, double *Yhi, double *Ylo,
                                                       flexinv_info *info);
 /* Sum over the ranks of count double-double partial sums: every rank's
  * (s, t) pairs gathered to every rank and added in rank order in
@@ -62,8 +60,8 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_matvec_dd(flexinv_i_mpi_dist *d,
  * Identical on every rank and for any partition up to the double-double
  * rounding (collective). */
 FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_sum(flexinv_i_mpi_dist *d, const flexinv_i_dd *part,
-                                                flexinv_int count, double *out_hi,
-                                                double *out_lo, flexinv_info *info);
+                                                flexinv_int count, double *out_hi, double *out_lo,
+                                                flexinv_info *info);
 /* The whole interior block (n x k) of a distributed nloc x k block, on
  * every rank (collective). */
 FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_allgather(flexinv_i_mpi_dist *d, const double *Xloc,
@@ -74,8 +72,8 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_allgather(flexinv_i_mpi_dist *d, con
  * process picks it) and, if val is not NULL, that entry, on every rank
  * (collective). */
 FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_max_index(flexinv_i_mpi_dist *d, const double *X,
-                                                      flexinv_int m, flexinv_int *idx,
-                                                      double *val, flexinv_info *info);
+                                                      flexinv_int m, flexinv_int *idx, double *val,
+                                                      flexinv_info *info);
 /* Agreement on a status: the largest over the ranks, with the message of
  * the lowest rank that has it (collective). */
 FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_agree(MPI_Comm comm, flexinv_status st,
@@ -113,15 +111,15 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_eig_solve(flexinv_i_mpi_eig *e, flex
                                                       double *X, double *lambda, int *iters,
                                                       flexinv_info *info);
 /* B <- K_II^-1 B for k columns of own rows, by the inner solver. */
-FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B,
-                                                     flexinv_int k, flexinv_info *info);
+FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B, flexinv_int k,
+                                                     flexinv_info *info);
 /* Factor entries and bytes (totals over the ranks; 0 when iterative),
  * vectors solved so far. */
 FLEXINV_HIDDEN void flexinv_i_mpi_eig_stats(const flexinv_i_mpi_eig *e, flexinv_int *nnz,
                                             size_t *bytes, flexinv_int *solves);
 FLEXINV_HIDDEN void flexinv_i_mpi_eig_destroy(flexinv_i_mpi_eig *e);
 /* Capability bits and the version string (static storage). */
-FLEXINV_HIDDEN unsigned flexinv_i_mpi_petsc_caps(void);
+FLEXINV_HIDDEN unsigned    flexinv_i_mpi_petsc_caps(void);
 FLEXINV_HIDDEN const char *flexinv_i_mpi_petsc_version(void);
 
 /* ---- refinement and bounds (mpi_refine.c) ----------------------------------- */

@@ -28,8 +28,8 @@
  *
  * Workspace: about ten nloc x k arrays on each rank plus O(k^2).
  */
-#include "mpi_internal.h"
 #include "../lapack_decl.h"
+#include "mpi_internal.h"
 
 #include <float.h>
 #include <math.h>
@@ -38,15 +38,15 @@
 #define CLUSTER_RTOL 1e-6
 
 typedef struct mws {
-    flexinv_int n, k; /* own rows, vectors */
-    double *X, *T;
-    double *KXh, *KXl, *MXh, *MXl;
-    double *Rs;
-    double *Ar, *Br, *w;
-    double *theta, *rho, *xkx;
+    flexinv_int   n, k; /* own rows, vectors */
+    double       *X, *T;
+    double       *KXh, *KXl, *MXh, *MXl;
+    double       *Rs;
+    double       *Ar, *Br, *w;
+    double       *theta, *rho, *xkx;
     flexinv_i_dd *acc; /* partial sums, sized for the largest reduction */
-    double *red;       /* reduced values */
-    flexinv_int nacc;
+    double       *red; /* reduced values */
+    flexinv_int   nacc;
 } mws;
 
 /* Eigenvalues (ascending) and eigenvectors of the symmetric k x k A (lower
@@ -149,7 +149,7 @@ static flexinv_status reduce(flexinv_i_mpi_dist *d, mws *w, flexinv_int count, f
 static flexinv_status ritz(flexinv_i_mpi_dist *d, mws *w, flexinv_info *info)
 {
     const flexinv_int n = w->n, k = w->k;
-    flexinv_status st;
+    flexinv_status    st;
     if ((st = flexinv_i_mpi_matvec_dd(d, &d->K, w->X, k, w->KXh, w->KXl, info)) != FLEXINV_OK ||
         (st = flexinv_i_mpi_matvec_dd(d, &d->M, w->X, k, w->MXh, w->MXl, info)) != FLEXINV_OK) {
         return st;
@@ -299,10 +299,10 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_mpi_dist *d, flexin
                                  flexinv_i_mpi_modes *out, flexinv_info *info)
 {
     const flexinv_int n = w->n, k = plain ? 0 : w->k, r = ctx->r, N = ctx->n_i, lo = d->lo;
-    flexinv_status st = FLEXINV_OK;
-    double *V = flexinv_i_alloc_mat(d->mem, n ? n : 1, 3 * (r > 1 ? r : 1));
-    double *xt = flexinv_i_alloc_mat(d->mem, w->k ? w->k : 1, 1);
-    double *chl = flexinv_i_alloc_mat(d->mem, k * r > 0 ? k * r : 1, 2);
+    flexinv_status    st = FLEXINV_OK;
+    double           *V = flexinv_i_alloc_mat(d->mem, n ? n : 1, 3 * (r > 1 ? r : 1));
+    double           *xt = flexinv_i_alloc_mat(d->mem, w->k ? w->k : 1, 1);
+    double           *chl = flexinv_i_alloc_mat(d->mem, k * r > 0 ? k * r : 1, 2);
     if (!V || !xt || !chl) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the error bounds");
     }
@@ -340,8 +340,8 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_mpi_dist *d, flexin
                          ctx->MR_i_lo + lo + a * N);
             }
         }
-        if (k > 0 && (st = flexinv_i_mpi_sum(d, w->acc, k * r, chl, chl + k * r, info)) !=
-                         FLEXINV_OK) {
+        if (k > 0 &&
+            (st = flexinv_i_mpi_sum(d, w->acc, k * r, chl, chl + k * r, info)) != FLEXINV_OK) {
             goto out;
         }
         double *Vh = V, *Vl = V + (size_t)n * (size_t)r, *Z = Vl + (size_t)n * (size_t)r;
@@ -376,7 +376,7 @@ static flexinv_status perp_terms(flexinv_ctx *ctx, flexinv_i_mpi_dist *d, flexin
     /* (K_perp^-1)_tt: e_t - M X X^T e_t, solved; the same t gives the same
      * value, so each distinct t is solved once. */
     flexinv_int last_t = -1;
-    double last_v = 0.0;
+    double      last_v = 0.0;
     for (flexinv_int j = 0; j < m; j++) {
         out->kperp_tt[j] = 0.0;
         if (t[j] < 0) {
@@ -429,17 +429,17 @@ static void ws_free(flexinv_i_mem *mem, mws *w)
     flexinv_i_free(mem, w->acc);
 }
 
-flexinv_status flexinv_i_mpi_refine(flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
-                                    flexinv_i_mpi_eig *e, flexinv_int m, flexinv_int k,
-                                    double *X0, const double *eig_lambda, int plain,
-                                    flexinv_i_mpi_modes *out, flexinv_info *info)
+flexinv_status flexinv_i_mpi_refine(flexinv_ctx *ctx, flexinv_i_mpi_dist *d, flexinv_i_mpi_eig *e,
+                                    flexinv_int m, flexinv_int k, double *X0,
+                                    const double *eig_lambda, int plain, flexinv_i_mpi_modes *out,
+                                    flexinv_info *info)
 {
     const flexinv_int n = d->nloc, N = ctx->n_i, r = ctx->r;
-    flexinv_i_mem *mem = d->mem;
-    flexinv_status st = FLEXINV_OK;
-    double *D = NULL, *dk = NULL, *lam_in = NULL;
-    flexinv_int *t = NULL;
-    mws w;
+    flexinv_i_mem    *mem = d->mem;
+    flexinv_status    st = FLEXINV_OK;
+    double           *D = NULL, *dk = NULL, *lam_in = NULL;
+    flexinv_int      *t = NULL;
+    mws               w;
     memset(&w, 0, sizeof w);
     const flexinv_int nn = n ? n : 1;
     w.n = n;
@@ -503,14 +503,13 @@ flexinv_status flexinv_i_mpi_refine(flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
             goto done;
         }
         double prev = INFINITY;
-        int steps = 0;
+        int    steps = 0;
         for (;;) {
             double cur = 0.0;
             for (flexinv_int j = 0; j < m; j++) {
                 cur = fmax(cur, w.rho[j]);
             }
-            flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "refinement step %d: max rho = %.3e", steps,
-                          cur);
+            flexinv_i_log(ctx, FLEXINV_LOG_DEBUG, "refinement step %d: max rho = %.3e", steps, cur);
             if (!(cur < 0.5 * prev)) {
                 break; /* at the rounding floor: keep this iterate */
             }
@@ -587,8 +586,8 @@ flexinv_status flexinv_i_mpi_refine(flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
     for (flexinv_int j = 0; j < m; j++) {
         /* Relative residual of the reported value (Frobenius norms). */
         double lam = plain ? lam_in[j] : w.theta[j];
-        flexinv_i_residual_dd(n, w.KXh + j * n, w.KXl + j * n, lam, w.MXh + j * n,
-                              w.MXl + j * n, w.T + j * n);
+        flexinv_i_residual_dd(n, w.KXh + j * n, w.KXl + j * n, lam, w.MXh + j * n, w.MXl + j * n,
+                              w.T + j * n);
         plain_part(&w.acc[2 * j], n, w.T + j * n, w.T + j * n);
         plain_part(&w.acc[2 * j + 1], n, w.X + j * n, w.X + j * n);
     }

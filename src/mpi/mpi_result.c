@@ -14,7 +14,7 @@
 
 typedef struct carver {
     double *next;
-    size_t count;
+    size_t  count;
 } carver;
 
 static double *take(carver *c, size_t n, int want)
@@ -33,9 +33,9 @@ static double *take(carver *c, size_t n, int want)
 size_t flexinv_i_mpi_layout(const flexinv_ctx *ctx, flexinv_result *res, double *base,
                             flexinv_int m, int eigen)
 {
-    const size_t r = (size_t)ctx->r, mm = (size_t)m, ni = (size_t)ctx->n_i;
+    const size_t   r = (size_t)ctx->r, mm = (size_t)m, ni = (size_t)ctx->n_i;
     const unsigned o = flexinv_i_level_outputs(&ctx->set);
-    carver c = {base, 0};
+    carver         c = {base, 0};
     res->interior_dofs = (const flexinv_int *)take(&c, ni ? ni : 1, 1);
     res->I_o = take(&c, r * r, (o & FLEXINV_OUT_I_O) != 0);
     res->R = take(&c, (size_t)ctx->n * r, (o & FLEXINV_OUT_R) != 0);
@@ -59,7 +59,8 @@ void flexinv_i_mpi_install(flexinv_ctx *ctx, flexinv_result *res, double *block,
                            int hstruct)
 {
     const unsigned o = flexinv_i_level_outputs(&ctx->set);
-    memcpy((flexinv_int *)res->interior_dofs, ctx->interior, sizeof(flexinv_int) * (size_t)ctx->n_i);
+    memcpy((flexinv_int *)res->interior_dofs, ctx->interior,
+           sizeof(flexinv_int) * (size_t)ctx->n_i);
     if (res->I_o) {
         memcpy((double *)res->I_o, ctx->I_o, sizeof(double) * (size_t)(ctx->r * ctx->r));
     }

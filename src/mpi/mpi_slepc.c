@@ -38,27 +38,27 @@
 #include <string.h>
 
 struct flexinv_i_mpi_eig {
-    flexinv_ctx *ctx;
+    flexinv_ctx        *ctx;
     flexinv_i_mpi_dist *d;
-    int petsc_up;      /* PETSc is running (objects may be destroyed) */
-    int own_slepc;     /* this object initialized SLEPc and finalizes it */
-    int pushed;        /* the error handler is pushed */
-    Mat K, M;
-    EPS eps;
-    KSP ksp;           /* the ST's solver */
-    Vec b, x;          /* work vectors without arrays (VecPlaceArray) */
-    MatNullSpace nsp;
-    int iterative;
-    flexinv_int solves;
-    flexinv_int factor_nnz;
-    size_t factor_bytes;
+    int                 petsc_up;  /* PETSc is running (objects may be destroyed) */
+    int                 own_slepc; /* this object initialized SLEPc and finalizes it */
+    int                 pushed;    /* the error handler is pushed */
+    Mat                 K, M;
+    EPS                 eps;
+    KSP                 ksp;  /* the ST's solver */
+    Vec                 b, x; /* work vectors without arrays (VecPlaceArray) */
+    MatNullSpace        nsp;
+    int                 iterative;
+    flexinv_int         solves;
+    flexinv_int         factor_nnz;
+    size_t              factor_bytes;
 };
 
 /* The PETSc message of a failed call. */
 static flexinv_status petsc_fail(flexinv_info *info, PetscErrorCode ierr, const char *what)
 {
     const char *text = NULL;
-    char *specific = NULL;
+    char       *specific = NULL;
     PetscErrorMessage(ierr, &text, &specific);
     info->backend_code = (flexinv_int)ierr;
     /* An inner solver that does not converge (CG to inner_rtol within
@@ -92,10 +92,17 @@ unsigned flexinv_i_mpi_petsc_caps(void)
 #define STR2(x) #x
 #define STR(x) STR2(x)
 
+// clang-format off
+#define FLEXINV_MPI_VERSION_STRING                                                                 \
+    "flexinv " STR(FLEXINV_VERSION_MAJOR) "." STR(FLEXINV_VERSION_MINOR) "."                       \
+    STR(FLEXINV_VERSION_PATCH) ", SLEPc " STR(SLEPC_VERSION_MAJOR) "." STR(SLEPC_VERSION_MINOR)    \
+    "." STR(SLEPC_VERSION_SUBMINOR) ", PETSc " STR(PETSC_VERSION_MAJOR) "."                        \
+    STR(PETSC_VERSION_MINOR) "." STR(PETSC_VERSION_SUBMINOR)
+// clang-format on
+
 const char *flexinv_i_mpi_petsc_version(void)
 {
-    return "flexinv " STR(FLEXINV_VERSION_MAJOR) "." STR(FLEXINV_VERSION_MINOR) "." STR(
-        FLEXINV_VERSION_PATCH) ", SLEPc " STR(SLEPC_VERSION_MAJOR) "." STR(SLEPC_VERSION_MINOR) "." STR(SLEPC_VERSION_SUBMINOR) ", PETSc " STR(PETSC_VERSION_MAJOR) "." STR(PETSC_VERSION_MINOR) "." STR(PETSC_VERSION_SUBMINOR);
+    return FLEXINV_MPI_VERSION_STRING;
 }
 
 /* Counts the vectors solved (SLEPc's applications and the refinement's). */
@@ -113,9 +120,9 @@ static flexinv_status make_mat(flexinv_i_mpi_eig *e, const flexinv_i_csc *A, Mat
                                flexinv_info *info)
 {
     flexinv_i_mpi_dist *d = e->d;
-    flexinv_i_mem *mem = d->mem;
-    flexinv_status st = FLEXINV_OK;
-    const flexinv_int lo = d->lo, base = A->colptr[lo], nnz = A->colptr[lo + d->nloc] - base;
+    flexinv_i_mem      *mem = d->mem;
+    flexinv_status      st = FLEXINV_OK;
+    const flexinv_int   lo = d->lo, base = A->colptr[lo], nnz = A->colptr[lo + d->nloc] - base;
     if (nnz > PETSC_MAX_INT) {
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW,
                               "%lld entries on one rank exceed this PETSc's indices: use more "
@@ -135,8 +142,7 @@ static flexinv_status make_mat(flexinv_i_mpi_eig *e, const flexinv_i_csc *A, Mat
         jp[p] = (PetscInt)A->rowind[base + p];
     }
     P_TRY(MatCreate(d->comm, out));
-    P_TRY(MatSetSizes(*out, (PetscInt)d->nloc, (PetscInt)d->nloc, (PetscInt)d->n,
-                      (PetscInt)d->n));
+    P_TRY(MatSetSizes(*out, (PetscInt)d->nloc, (PetscInt)d->nloc, (PetscInt)d->n, (PetscInt)d->n));
     P_TRY(MatSetType(*out, MATMPIAIJ));
     P_TRY(MatSetBlockSize(*out, (PetscInt)e->ctx->ndpn));
     P_TRY(MatMPIAIJSetPreallocationCSR(*out, ip, jp, A->val + base));
@@ -152,11 +158,11 @@ out:
  * orthonormalised (modified Gram-Schmidt, twice). */
 static flexinv_status rigid_nullspace(flexinv_i_mpi_eig *e, flexinv_info *info)
 {
-    flexinv_ctx *ctx = e->ctx;
+    flexinv_ctx        *ctx = e->ctx;
     flexinv_i_mpi_dist *d = e->d;
-    const int r = (int)ctx->r;
-    flexinv_status st = FLEXINV_OK;
-    Vec v[6] = {NULL};
+    const int           r = (int)ctx->r;
+    flexinv_status      st = FLEXINV_OK;
+    Vec                 v[6] = {NULL};
     if (r == 0) {
         return FLEXINV_OK;
     }
@@ -240,10 +246,10 @@ flexinv_status flexinv_i_mpi_eig_create(flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
     PetscBool up = PETSC_FALSE;
     SlepcInitialized(&up);
     if (!up) {
-        char a0[] = "flexinv", a1[] = "-no_signal_handler", a2[] = "-skip_petscrc";
-        char *av[] = {a0, a1, a2, NULL};
-        char **argv = av;
-        int argc = 3;
+        char           a0[] = "flexinv", a1[] = "-no_signal_handler", a2[] = "-skip_petscrc";
+        char          *av[] = {a0, a1, a2, NULL};
+        char         **argv = av;
+        int            argc = 3;
         PetscErrorCode ierr = SlepcInitialize(&argc, &argv, NULL, NULL);
         if (ierr) {
             st = petsc_fail(info, ierr, "SlepcInitialize");
@@ -312,10 +318,10 @@ flexinv_status flexinv_i_mpi_eig_create(flexinv_ctx *ctx, flexinv_i_mpi_dist *d,
     PetscBool chol = PETSC_FALSE;
     P_TRY(PetscObjectTypeCompare((PetscObject)pc, PCCHOLESKY, &chol));
     if (!e->iterative && chol) {
-        Mat F;
-        PetscInt entries = 0;
+        Mat            F;
+        PetscInt       entries = 0;
         MatFactorError ferr = MAT_FACTOR_NOERROR;
-        MatSolverType stype = NULL;
+        MatSolverType  stype = NULL;
         P_TRY(PCFactorGetMatrix(pc, &F));
         P_TRY(PCFactorGetMatSolverType(pc, &stype));
         const int mumps = stype && strcmp(stype, MATSOLVERMUMPS) == 0;
@@ -353,9 +359,9 @@ flexinv_status flexinv_i_mpi_eig_solve(flexinv_i_mpi_eig *e, flexinv_int k, doub
                                        double *lambda, int *iters, flexinv_info *info)
 {
     flexinv_i_mpi_dist *d = e->d;
-    flexinv_status st = FLEXINV_OK;
-    Vec v = NULL;
-    PetscInt nconv = 0, its = 0;
+    flexinv_status      st = FLEXINV_OK;
+    Vec                 v = NULL;
+    PetscInt            nconv = 0, its = 0;
     /* Subspace: SLEPc's default max(2 k, k + 15), within the problem size. */
     PetscInt ncv = (PetscInt)(2 * k > k + 15 ? 2 * k : k + 15);
     if (ncv > (PetscInt)d->n) {
@@ -374,7 +380,7 @@ flexinv_status flexinv_i_mpi_eig_solve(flexinv_i_mpi_eig *e, flexinv_int k, doub
     }
     P_TRY(MatCreateVecs(e->K, &v, NULL));
     for (flexinv_int j = 0; j < k; j++) {
-        PetscScalar lr;
+        PetscScalar        lr;
         const PetscScalar *p;
         P_TRY(EPSGetEigenpair(e->eps, (PetscInt)j, &lr, NULL, v, NULL));
         P_TRY(VecGetArrayRead(v, &p));
@@ -391,14 +397,14 @@ flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B, flexinv_i
                                       flexinv_info *info)
 {
     flexinv_i_mpi_dist *d = e->d;
-    flexinv_status st = FLEXINV_OK;
-    const flexinv_int nl = d->nloc ? d->nloc : 1;
+    flexinv_status      st = FLEXINV_OK;
+    const flexinv_int   nl = d->nloc ? d->nloc : 1;
     /* The direct solver takes the k vectors as one block (MUMPS solves
      * multiple right-hand sides reading its factor once); the iterative one
      * column by column. */
     const int block = !e->iterative && k > 1;
-    double *tmp = flexinv_i_alloc_mat(d->mem, nl, block ? k : 1);
-    Mat Bm = NULL, Xm = NULL;
+    double   *tmp = flexinv_i_alloc_mat(d->mem, nl, block ? k : 1);
+    Mat       Bm = NULL, Xm = NULL;
     if (!tmp) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for a solve");
     }
@@ -408,10 +414,10 @@ flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B, flexinv_i
         return st;
     }
     if (block) {
-        P_TRY(MatCreateDense(d->comm, (PetscInt)d->nloc, PETSC_DECIDE, (PetscInt)d->n,
-                             (PetscInt)k, B, &Bm));
-        P_TRY(MatCreateDense(d->comm, (PetscInt)d->nloc, PETSC_DECIDE, (PetscInt)d->n,
-                             (PetscInt)k, tmp, &Xm));
+        P_TRY(MatCreateDense(d->comm, (PetscInt)d->nloc, PETSC_DECIDE, (PetscInt)d->n, (PetscInt)k,
+                             B, &Bm));
+        P_TRY(MatCreateDense(d->comm, (PetscInt)d->nloc, PETSC_DECIDE, (PetscInt)d->n, (PetscInt)k,
+                             tmp, &Xm));
         P_TRY(KSPMatSolve(e->ksp, Bm, Xm));
         KSPConvergedReason why;
         P_TRY(KSPGetConvergedReason(e->ksp, &why));
@@ -425,7 +431,7 @@ flexinv_status flexinv_i_mpi_eig_kinv(flexinv_i_mpi_eig *e, double *B, flexinv_i
         goto out;
     }
     for (flexinv_int j = 0; j < k; j++) {
-        double *bj = B + (size_t)j * (size_t)d->nloc;
+        double            *bj = B + (size_t)j * (size_t)d->nloc;
         KSPConvergedReason why;
         P_TRY(VecPlaceArray(e->b, bj));
         P_TRY(VecPlaceArray(e->x, tmp));

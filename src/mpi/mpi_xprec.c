@@ -29,7 +29,8 @@ static inline void two_sum(double a, double b, double *s, double *e)
 
 /* As in xprec.c: on x86-64 the row kernel is also built for FMA hardware
  * and chosen at load time. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) &&                             \
+    !defined(__SANITIZE_ADDRESS__)
 #define HOT __attribute__((target_clones("fma", "default")))
 #else
 #define HOT
@@ -43,18 +44,18 @@ static inline void two_prod(double a, double b, double *p, double *e)
 }
 
 HOT void flexinv_i_mpi_rows_dd(const flexinv_i_mpi_rows *A, flexinv_int nloc, const double *X,
-                           const double *G, flexinv_int k, double *Yhi, double *Ylo)
+                               const double *G, flexinv_int k, double *Yhi, double *Ylo)
 {
     for (flexinv_int c = 0; c < k; c++) {
         const double *x = X + (size_t)c * (size_t)nloc;
-        double *yh = Yhi + (size_t)c * (size_t)nloc;
-        double *yl = Ylo + (size_t)c * (size_t)nloc;
+        double       *yh = Yhi + (size_t)c * (size_t)nloc;
+        double       *yl = Ylo + (size_t)c * (size_t)nloc;
         for (flexinv_int i = 0; i < nloc; i++) {
             double s = 0.0, t = 0.0;
             for (flexinv_int p = A->ptr[i]; p < A->ptr[i + 1]; p++) {
                 const flexinv_int j = A->col[p];
                 const double xj = j < nloc ? x[j] : G[(size_t)(j - nloc) * (size_t)k + (size_t)c];
-                double h, r, q;
+                double       h, r, q;
                 two_prod(A->val[p], xj, &h, &r);
                 two_sum(s, h, &s, &q);
                 t += q + r;
@@ -74,7 +75,7 @@ void flexinv_i_mpi_dd_add(const double *parts, int nranks, flexinv_int count, do
         double s = 0.0, t = 0.0;
         for (int q = 0; q < nranks; q++) {
             const double *p = parts + 2 * ((size_t)q * (size_t)count + (size_t)i);
-            double e;
+            double        e;
             two_sum(s, p[0], &s, &e);
             t += e + p[1];
         }

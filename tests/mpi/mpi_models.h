@@ -25,14 +25,14 @@
 #include <string.h>
 
 typedef struct mm_body {
-    char name[32];
+    char        name[32];
     const char *layout;
-    int64_t n_nodes, N;
-    double *xyz;
-    int64_t *kp, *ki, *mp, *mi; /* CSC of K and M */
-    double *kv, *mv;
-    int64_t n_boundary;
-    int64_t *boundary;
+    int64_t     n_nodes, N;
+    double     *xyz;
+    int64_t    *kp, *ki, *mp, *mi; /* CSC of K and M */
+    double     *kv, *mv;
+    int64_t     n_boundary;
+    int64_t    *boundary;
 } mm_body;
 
 static inline void mm_body_free(mm_body *b)
@@ -84,8 +84,8 @@ static inline int mm_chain(mm_body *b, int64_t ne, int s, int w, const double *K
     const int64_t N = b->N;
     /* Dense band storage: row i, column j within |i - j| < w. */
     const int64_t bw = w;
-    double *K = (double *)calloc((size_t)N * (size_t)(2 * bw + 1), sizeof(double));
-    double *M = (double *)calloc((size_t)N * (size_t)(2 * bw + 1), sizeof(double));
+    double       *K = (double *)calloc((size_t)N * (size_t)(2 * bw + 1), sizeof(double));
+    double       *M = (double *)calloc((size_t)N * (size_t)(2 * bw + 1), sizeof(double));
     if (!K || !M) {
         free(K);
         free(M);
@@ -168,7 +168,7 @@ static inline int mm_rod2(mm_body *b, int64_t ne, double contrast)
         b->xyz[3 * i] = (double)i * l;
     }
     for (int64_t e = 0; e < ne; e++) {
-        double ea = 2 * e >= ne ? contrast : 1.0, k = ea / l, m = l;
+        double  ea = 2 * e >= ne ? contrast : 1.0, k = ea / l, m = l;
         double *K = Ke + 4 * e, *M = Me + 4 * e;
         K[0] = K[3] = k;
         K[1] = K[2] = -k;
@@ -203,15 +203,15 @@ static inline int mm_cantilever(mm_body *b, int64_t ne)
         b->xyz[3 * i] = (double)i * l;
     }
     const double k = 1.0 / (l * l * l), m = l / 420.0;
-    const double Ke[16] = {12 * k,      6 * l * k,     -12 * k,     6 * l * k,
-                           6 * l * k,   4 * l * l * k, -6 * l * k,  2 * l * l * k,
-                           -12 * k,     -6 * l * k,    12 * k,      -6 * l * k,
-                           6 * l * k,   2 * l * l * k, -6 * l * k,  4 * l * l * k};
+    const double Ke[16] = {12 * k,    6 * l * k,     -12 * k,    6 * l * k,
+                           6 * l * k, 4 * l * l * k, -6 * l * k, 2 * l * l * k,
+                           -12 * k,   -6 * l * k,    12 * k,     -6 * l * k,
+                           6 * l * k, 2 * l * l * k, -6 * l * k, 4 * l * l * k};
     const double Me[16] = {156 * m,     22 * l * m,     54 * m,      -13 * l * m,
                            22 * l * m,  4 * l * l * m,  13 * l * m,  -3 * l * l * m,
                            54 * m,      13 * l * m,     156 * m,     -22 * l * m,
                            -13 * l * m, -3 * l * l * m, -22 * l * m, 4 * l * l * m};
-    int rc = mm_chain(b, ne, 2, 4, Ke, Me, 0);
+    int          rc = mm_chain(b, ne, 2, 4, Ke, Me, 0);
     return rc ? rc : mm_clamp_node0(b);
 }
 
@@ -225,7 +225,7 @@ static inline int mm_solid(mm_body *b, int nx, int ny, int nz)
     strcpy(b->name, "solid");
     b->layout = "ux,uy,uz";
     const int nn = (nx + 1) * (ny + 1) * (nz + 1);
-    double *xyz = (double *)malloc(sizeof(double) * 3 * (size_t)nn);
+    double   *xyz = (double *)malloc(sizeof(double) * 3 * (size_t)nn);
     if (!xyz) {
         return -1;
     }
@@ -240,7 +240,7 @@ static inline int mm_solid(mm_body *b, int nx, int ny, int nz)
         }
     }
     bm_body hb;
-    int rc = bm_hex(nx, ny, nz, xyz, 1000.0, 0.3, 1.0, &hb);
+    int     rc = bm_hex(nx, ny, nz, xyz, 1000.0, 0.3, 1.0, &hb);
     free(xyz);
     if (rc) {
         return -1;

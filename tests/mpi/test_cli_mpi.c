@@ -9,8 +9,8 @@
  * file, bad option) ends on every rank with rank 0's exit status and
  * leaves no output file; ctest's timeout catches a rank left waiting.
  */
-#include "cli_test.h"
 #include "bodies_model.h"
+#include "cli_test.h"
 
 #define TOL 1e-10
 
@@ -20,8 +20,8 @@ static int write_model(void)
 {
     const int nx = 10, ny = 4, nz = 3;
     const int nn = (nx + 1) * (ny + 1) * (nz + 1);
-    double *xyz = (double *)malloc(sizeof(double) * 3 * (size_t)nn);
-    bm_body hb;
+    double   *xyz = (double *)malloc(sizeof(double) * 3 * (size_t)nn);
+    bm_body   hb;
     for (int k = 0; k <= nz; k++) {
         for (int j = 0; j <= ny; j++) {
             for (int i = 0; i <= nx; i++) {
@@ -37,7 +37,7 @@ static int write_model(void)
         return -1;
     }
     char p[700];
-    int rc = 0;
+    int  rc = 0;
     snprintf(p, sizeof p, "%s/M.mtx", work);
     rc |= ct_write_mtx_sym(p, hb.M, hb.N);
     snprintf(p, sizeof p, "%s/K.mtx", work);
@@ -62,9 +62,9 @@ static int write_model(void)
 /* Largest scaled difference of the JSON outputs. */
 static double json_diff(const jv *a, const jv *b)
 {
-    const jv *om = jv_get(b, "omega"), *Io = jv_get(b, "I_o");
+    const jv    *om = jv_get(b, "omega"), *Io = jv_get(b, "I_o");
     const size_t m = om ? om->n : 0, r = Io ? Io->n : 0;
-    double d = 0.0;
+    double       d = 0.0;
     for (size_t j = 0; j < m; j++) {
         double wa = jv_num(jv_at(jv_get(a, "omega"), j)), wb = jv_num(jv_at(om, j));
         d = fmax(d, fabs(wa - wb) / wb);
@@ -72,14 +72,14 @@ static double json_diff(const jv *a, const jv *b)
             const char *keys[2] = {"M_ff", "K_ff"};
             for (int k = 0; k < 2; k++) {
                 const jv *A = jv_get(a, keys[k]), *B = jv_get(b, keys[k]);
-                double s = sqrt(fabs(jv_mat(B, i, i) * jv_mat(B, j, j)));
+                double    s = sqrt(fabs(jv_mat(B, i, i) * jv_mat(B, j, j)));
                 d = fmax(d, fabs(jv_mat(A, i, j) - jv_mat(B, i, j)) / s);
             }
         }
         for (size_t c = 0; c < r; c++) {
             double s = sqrt(fabs(jv_mat(Io, c, c) * jv_mat(jv_get(b, "M_ff"), j, j)));
-            d = fmax(d, fabs(jv_mat(jv_get(a, "M_of"), c, j) - jv_mat(jv_get(b, "M_of"), c, j)) /
-                            s);
+            d = fmax(d,
+                     fabs(jv_mat(jv_get(a, "M_of"), c, j) - jv_mat(jv_get(b, "M_of"), c, j)) / s);
         }
     }
     for (size_t c = 0; c < r; c++) {
@@ -98,8 +98,8 @@ static void distributed(const jv *one, int np, const char *backend)
     snprintf(out, sizeof out, "%s/np%d_%s.json", work, np, backend);
     snprintf(fem, sizeof fem, "%s/np%d_%s.fem", work, np, backend);
     int rc = ct_system("%s %s %d %s %s eval %s --backend %s --output %s --mbdyn %s --quiet",
-                       FLEXINV_MPIEXEC, FLEXINV_MPIEXEC_NP, np, FLEXINV_MPIEXEC_FLAGS,
-                       FLEXINV_CLI, model_args, backend, out, fem);
+                       FLEXINV_MPIEXEC, FLEXINV_MPIEXEC_NP, np, FLEXINV_MPIEXEC_FLAGS, FLEXINV_CLI,
+                       model_args, backend, out, fem);
     CHECK(rc == 0, "np %d --backend %s: exit %d", np, backend, rc);
     jv res;
     if (rc == 0 && jv_load(out, &res) == 0) {

@@ -28,7 +28,8 @@
  * bound of R_a^T M phi_j; max |phi_j| for a column of Phi; the largest
  * entry for I5, I8, I9. The bounds the distributed path reports must
  * cover the difference to the single-process values (both are within
- * their bounds of the exact values).
+ * their bounds of the exact values). FLEXINV_TEST_VERBOSE=1 prints each
+ * mode's M_ff and bounds from both.
  */
 #include "flexinv_mpi.h"
 #include "harness.h"
@@ -43,9 +44,9 @@
 #define TOL 1e-10
 
 static const double PI = 3.14159265358979323846;
-static int rank = 0, nranks = 1;
-static FILE *out = NULL;
-static double worst = 0.0; /* largest scaled difference to one process */
+static int          rank = 0, nranks = 1;
+static FILE        *out = NULL;
+static double       worst = 0.0; /* largest scaled difference to one process */
 
 /* Largest scaled difference of two results, per output. */
 typedef struct diff {
@@ -125,13 +126,13 @@ static void compare(const char *tag, const flexinv_result *a, const flexinv_resu
 static void check_same_everywhere(const char *tag, const flexinv_result *res)
 {
     const int64_t m = res->n_modes, r = res->n_rigid, n = res->n_interior;
-    const double *arr[] = {res->I_o, res->M_of,  res->M_ff,         res->K_ff,
-                           res->omega, res->Phi, res->rel_residual, res->lambda_bound,
-                           res->angle_bound, res->M_of_bound, res->M_ff_bound, res->I5,
-                           res->I8,    res->I9};
-    const int64_t len[] = {r * r, r * m, m * m, m * m, m, n * m, m, m, m, m, m,
-                           3 * m * m, 9 * m, 9 * m * m};
-    int bad = 0;
+    const double *arr[] = {res->I_o,         res->M_of,       res->M_ff,         res->K_ff,
+                           res->omega,       res->Phi,        res->rel_residual, res->lambda_bound,
+                           res->angle_bound, res->M_of_bound, res->M_ff_bound,   res->I5,
+                           res->I8,          res->I9};
+    const int64_t len[] = {r * r, r * m, m * m, m * m, m,         n * m, m,
+                           m,     m,     m,     m,     3 * m * m, 9 * m, 9 * m * m};
+    int           bad = 0;
     for (size_t k = 0; k < sizeof arr / sizeof arr[0]; k++) {
         int has = arr[k] != NULL, all = 0;
         MPI_Allreduce(&has, &all, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
@@ -176,9 +177,9 @@ static void write_result(const char *tag, const flexinv_result *res)
 
 /* One variant: create on all ranks from rank 0's model, distributed
  * compute, checks; returns the distributed context (caller destroys). */
-static flexinv_ctx *run_model(const char *tag, const flexinv_model *mdl0,
-                              const flexinv_settings *s, const flexinv_mpi_settings *ms,
-                              double tol, const double *basis, int64_t n_basis)
+static flexinv_ctx *run_model(const char *tag, const flexinv_model *mdl0, const flexinv_settings *s,
+                              const flexinv_mpi_settings *ms, double tol, const double *basis,
+                              int64_t n_basis)
 {
     flexinv_model mdl;
     memset(&mdl, 0, sizeof mdl);
@@ -207,7 +208,7 @@ static flexinv_ctx *run_model(const char *tag, const flexinv_model *mdl0,
         /* The single-process reference on the same model. */
         flexinv_ctx *one = NULL;
         flexinv_info i1;
-        int s1 = flexinv_create(&one, &mdl, s, &i1);
+        int          s1 = flexinv_create(&one, &mdl, s, &i1);
         if (s1 == FLEXINV_OK) {
             s1 = flexinv_compute(one, &i1);
         }
@@ -216,17 +217,17 @@ static flexinv_ctx *run_model(const char *tag, const flexinv_model *mdl0,
         if (s1 == FLEXINV_OK) {
             diff d;
             compare(tag, res, flexinv_get_result(one), &d);
-            double w = fmax(fmax(fmax(d.omega, d.M_of), fmax(d.M_ff, d.K_ff)),
-                            fmax(d.Phi, d.higher));
+            double w =
+                fmax(fmax(fmax(d.omega, d.M_of), fmax(d.M_ff, d.K_ff)), fmax(d.Phi, d.higher));
             if (tol <= TOL) {
                 worst = fmax(worst, w);
             }
             printf("%-22s np %d  max rel diff: omega %.1e M_of %.1e M_ff %.1e K_ff %.1e "
                    "Phi %.1e I5-9 %.1e | backend %d (1 proc: %d), refine %d, solves %lld, "
                    "max lambda bound %.1e, diff/bounds %.2f\n",
-                   tag, nranks, d.omega, d.M_of, d.M_ff, d.K_ff, d.Phi, d.higher,
-                   info.backend_used, i1.backend_used, info.refine_steps,
-                   (long long)info.n_solves, info.max_rel_lambda_bound, d.bound_ratio);
+                   tag, nranks, d.omega, d.M_of, d.M_ff, d.K_ff, d.Phi, d.higher, info.backend_used,
+                   i1.backend_used, info.refine_steps, (long long)info.n_solves,
+                   info.max_rel_lambda_bound, d.bound_ratio);
             if (getenv("FLEXINV_TEST_VERBOSE")) {
                 const flexinv_result *ra = res, *rb = flexinv_get_result(one);
                 for (int64_t j = 0; j < ra->n_modes; j++) {
@@ -285,7 +286,7 @@ static void case_rod(void)
          * elements and consistent mass (h = 1/n, theta = (2i-1) pi / 2n):
          * lambda = (6 / h^2) (1 - cos theta) / (2 + cos theta). */
         const flexinv_result *res = flexinv_get_result(ctx);
-        const double h = 1.0 / 2048.0; /* exact: K_II stored without rounding */
+        const double          h = 1.0 / 2048.0; /* exact: K_II stored without rounding */
         for (int i = 0; i < 8; i++) {
             double th = (2 * i + 1) * PI / (2.0 * 2048.0);
             /* 1 - cos theta = 2 sin^2(theta / 2), without cancellation. */
@@ -312,14 +313,14 @@ static void case_rod(void)
     s.norm_component = FLEXINV_UX;
     ctx = run_variant("rod_table1", &b, &s, NULL, TOL, NULL, 0);
     if (ctx && rank == 0) {
-        static const double mof[5] = {0.6366, -0.2122, 0.1273, -0.0909, 0.0706};
-        static const double mff[5] = {0.5000, 0.4998, 0.4995, 0.4990, 0.4983};
+        static const double   mof[5] = {0.6366, -0.2122, 0.1273, -0.0909, 0.0706};
+        static const double   mff[5] = {0.5000, 0.4998, 0.4995, 0.4990, 0.4983};
         const flexinv_result *res = flexinv_get_result(ctx);
         for (int i = 0; i < 5; i++) {
             CHECK(fabs(res->M_of[i] - mof[i]) <= 0.5e-4 + 1e-12, "Table 1 M_of[%d] = %.6f", i,
                   res->M_of[i]);
-            CHECK(fabs(res->M_ff[i + 5 * i] - mff[i]) <= 0.5e-4 + 1e-12,
-                  "Table 1 M_ff[%d] = %.6f", i, res->M_ff[i + 5 * i]);
+            CHECK(fabs(res->M_ff[i + 5 * i] - mff[i]) <= 0.5e-4 + 1e-12, "Table 1 M_ff[%d] = %.6f",
+                  i, res->M_ff[i + 5 * i]);
         }
     }
     flexinv_destroy(ctx);
@@ -334,12 +335,12 @@ static void case_rod(void)
 static double against_reference(const char *tag, const sm_case *c, const flexinv_result *res)
 {
     const int m = (int)res->n_modes, rig[1] = {FLEXINV_UX};
-    sm_ref f;
+    sm_ref    f;
     if (sm_reference(c, m, 1, rig, 1, &f) != 0) {
         CHECK(0, "%s: no reference", tag);
         return INFINITY;
     }
-    double worst_ref = 0.0;
+    double    worst_ref = 0.0;
     const int t = f.n - 1; /* the tip: the last interior dof */
     for (int j = 0; j < m; j++) {
         sm_real xt = c->norm == FLEXINV_NORM_DOF ? f.X[t + (size_t)f.n * j] : 1;
@@ -353,16 +354,16 @@ static double against_reference(const char *tag, const sm_case *c, const flexinv
         }
         double e_om = fabs(res->omega[j] - (double)sm_qsqrt(f.lam[j])) / res->omega[j];
         double e_ff = fabs(res->M_ff[j + j * m] - (double)mff) / (double)mff;
-        double e_of = fabs(fabs(res->M_of[j]) - (double)sm_qabs(mof)) /
-                      sqrt(res->I_o[0] * (double)mff);
+        double e_of =
+            fabs(fabs(res->M_of[j]) - (double)sm_qabs(mof)) / sqrt(res->I_o[0] * (double)mff);
         worst_ref = fmax(worst_ref, fmax(e_om, fmax(e_ff, e_of)));
         CHECK(e_ff <= res->M_ff_bound[j] / (double)mff + 4 * DBL_EPSILON,
               "%s mode %d: M_ff error %.3g beyond its bound %.3g", tag, j, e_ff,
               res->M_ff_bound[j] / (double)mff);
     }
     sm_ref_free(&f);
-    printf("%-22s np %d  against the quad reference: largest relative error %.2e\n", tag,
-           nranks, worst_ref);
+    printf("%-22s np %d  against the quad reference: largest relative error %.2e\n", tag, nranks,
+           worst_ref);
     return worst_ref;
 }
 
@@ -372,9 +373,9 @@ static void case_stiff(void)
      * EA_tip times stiffer, tip normalisation (or mass). */
     static const struct {
         const char *tag;
-        double contrast;
-        int norm;
-        double tol; /* against one process */
+        double      contrast;
+        int         norm;
+        double      tol; /* against one process */
     } rods[3] = {
         {"stiff_rod_1e12_mass", 1e12, FLEXINV_NORM_MASS, TOL},
         {"stiff_rod_1e9_tip", 1e9, FLEXINV_NORM_DOF, TOL},
@@ -496,7 +497,7 @@ static void case_errors(void)
 {
     flexinv_info info;
     flexinv_ctx *ctx = (flexinv_ctx *)1;
-    int st = flexinv_create_mpi(&ctx, NULL, NULL, 0, MPI_COMM_WORLD, &info);
+    int          st = flexinv_create_mpi(&ctx, NULL, NULL, 0, MPI_COMM_WORLD, &info);
     CHECK(st == FLEXINV_E_NULL && ctx == NULL, "no model on the root: %d", st);
     st = flexinv_create_mpi(&ctx, NULL, NULL, nranks, MPI_COMM_WORLD, &info);
     CHECK(st == FLEXINV_E_SETTINGS, "root out of range: %d", st);
@@ -564,8 +565,8 @@ static int compare_files(int argc, char **argv)
             double d = fabs(v0 - v1) / (s0 > 0.0 ? s0 : 1.0);
             maxd = fmax(maxd, d);
             values++;
-            CHECK(d <= TOL, "%s line %ld: %.17g vs %.17g (scaled diff %.3g)", argv[a], line, v0,
-                  v1, d);
+            CHECK(d <= TOL, "%s line %ld: %.17g vs %.17g (scaled diff %.3g)", argv[a], line, v0, v1,
+                  d);
         }
         printf("%s vs %s: %ld values, max scaled difference %.3g\n", argv[2], argv[a], values,
                maxd);

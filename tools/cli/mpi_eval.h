@@ -13,9 +13,9 @@
 #include <flexinv_mpi.h>
 
 typedef struct cli_mpi {
-    int active;   /* the command asked for a distributed backend */
-    int rank, size;
-    int released; /* rank 0 has told the other ranks to go on or to stop */
+    int                  active; /* the command asked for a distributed backend */
+    int                  rank, size;
+    int                  released; /* rank 0 has told the other ranks to go on or to stop */
     flexinv_mpi_settings ms;
 } cli_mpi;
 
