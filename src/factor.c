@@ -191,9 +191,16 @@ flexinv_status flexinv_i_factor_dense(flexinv_ctx *ctx, const flexinv_i_csc *Kc,
                                       flexinv_i_factor **out, flexinv_info *info)
 {
     const flexinv_int n = Kc->n;
+    size_t nn, bytes;
     if (n > INT32_MAX || !FLEXINV_LAPACK_INT_OK(n)) {
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW,
                               "n_interior = %lld exceeds the LAPACK/BLAS integer", (long long)n);
+    }
+    if (!flexinv_i_mul_size((size_t)n, (size_t)n, &nn) ||
+        !flexinv_i_mul_size(nn, 3 * sizeof(double), &bytes)) {
+        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW,
+                              "dense backend: n_interior^2 = %lld^2 doubles overflow size_t",
+                              (long long)n);
     }
     flexinv_i_factor *f;
     flexinv_status st = flexinv_i_factor_new(ctx, Kc, &f, info);

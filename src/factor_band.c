@@ -114,7 +114,10 @@ flexinv_status flexinv_i_factor_band(flexinv_ctx *ctx, const flexinv_i_csc *Kc, 
                                      flexinv_i_factor **out, flexinv_info *info)
 {
     const flexinv_int n = Kc->n;
-    if (n > INT32_MAX || kd + 1 > INT32_MAX / 2) {
+    size_t cnt, bytes;
+    if (n > INT32_MAX || kd + 1 > INT32_MAX / 2 ||
+        !flexinv_i_mul_size((size_t)(kd + 1), (size_t)n, &cnt) ||
+        !flexinv_i_mul_size(cnt, sizeof(double), &bytes)) {
         return flexinv_i_fail(info, FLEXINV_E_OVERFLOW, "banded factor: n = %lld too large",
                               (long long)n);
     }
@@ -185,6 +188,9 @@ flexinv_status flexinv_i_factor_band(flexinv_ctx *ctx, const flexinv_i_csc *Kc, 
 flexinv_int flexinv_i_band_chol_test(flexinv_ctx *ctx, const flexinv_i_csc *A, double shift)
 {
     const flexinv_int n = A->n, kd = flexinv_i_csc_bandwidth(A), ld = kd + 1;
+    if (!FLEXINV_LAPACK_INT_OK(n) || !FLEXINV_LAPACK_INT_OK(ld)) {
+        return -1; /* refused before: create checks N against the LAPACK integer */
+    }
     double *AB = (double *)flexinv_i_calloc(&ctx->mem, (size_t)ld * (size_t)n, sizeof(double));
     if (!AB) {
         return -1;

@@ -190,6 +190,11 @@ flexinv_status flexinv_i_factor_sparse(flexinv_ctx *ctx, const flexinv_i_csc *Kc
         cholmod_l_factorize(A, s->L, &s->c);
     }
     cholmod_l_free_sparse(&A, &s->c);
+    if (s->c.status == CHOLMOD_TOO_LARGE) {
+        flexinv_i_factor_free(f);
+        return flexinv_i_fail(info, FLEXINV_E_OVERFLOW,
+                              "CHOLMOD: the factor of K_II is too large for its integers");
+    }
     if (!s->L || s->c.status == CHOLMOD_OUT_OF_MEMORY) {
         flexinv_i_factor_free(f);
         return flexinv_i_fail(info, FLEXINV_E_NOMEM, "CHOLMOD ran out of memory factoring K_II");

@@ -3,7 +3,8 @@
  * The only place LAPACK and CBLAS prototypes enter the library. LAPACK is
  * called through the LAPACK_xxx macros of <lapack.h>, which pass the hidden
  * string-length arguments of the gfortran ABI; only liblapack is linked.
- * Integer arguments narrow from flexinv_int through FLEXINV_LAPACK_INT_OK.
+ * Integer arguments narrow from flexinv_int through FLEXINV_LAPACK_INT_OK
+ * (a single value; products such as n * n are checked where formed).
  */
 #ifndef FLEXINV_LAPACK_DECL_H
 #define FLEXINV_LAPACK_DECL_H
