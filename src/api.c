@@ -170,8 +170,8 @@ static double *take(carver *c, size_t n, int want)
 }
 
 /* Lays out (or, with base NULL, counts) the result arrays. */
-static size_t layout_result(flexinv_ctx *ctx, flexinv_result *res, double *base, flexinv_int m,
-                            int eigen)
+size_t flexinv_i_layout_result(const flexinv_ctx *ctx, flexinv_result *res, double *base,
+                               flexinv_int m, int eigen)
 {
     const size_t r = (size_t)ctx->r, mm = (size_t)m, ni = (size_t)ctx->n_i;
     const unsigned o = flexinv_i_level_outputs(&ctx->set);
@@ -234,7 +234,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
 
     flexinv_result res;
     memset(&res, 0, sizeof res);
-    size_t count = layout_result(ctx, &res, NULL, m, eigen);
+    size_t count = flexinv_i_layout_result(ctx, &res, NULL, m, eigen);
     double *block = flexinv_i_alloc_mat(mem, (flexinv_int)count, 1);
     flexinv_i_modes md;
     memset(&md, 0, sizeof md);
@@ -245,7 +245,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the result (%zu doubles)", count);
         goto done;
     }
-    layout_result(ctx, &res, block, m, eigen);
+    flexinv_i_layout_result(ctx, &res, block, m, eigen);
 
     if (m > 0) {
         /* Per-mode figures (13 x m), M_ff, K_ff scratch. The n x m arrays

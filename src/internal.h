@@ -314,6 +314,13 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_refine(flexinv_ctx *ctx, flexinv_i_facto
                                                int x0_is_arena,
                                                const double *plain_lambda, double mu_rest,
                                                flexinv_i_modes *out, flexinv_info *info);
+/* Eigenvalues (ascending, in ev) and eigenvectors (columns of V) of the
+ * symmetric k x k A (lower triangle used, destroyed) by cyclic Jacobi. */
+FLEXINV_HIDDEN void flexinv_i_jacobi(flexinv_int k, double *A, double *V, double *ev);
+/* Lays out the result arrays of m modes in base (NULL: only counts);
+ * returns the number of doubles (api.c). */
+FLEXINV_HIDDEN size_t flexinv_i_layout_result(const flexinv_ctx *ctx, flexinv_result *res,
+                                              double *base, flexinv_int m, int eigen);
 /* Interior dof at which a mode is normalised (scale-invariant), -1 for
  * mass normalisation. */
 FLEXINV_HIDDEN flexinv_int flexinv_i_norm_dof(const flexinv_ctx *ctx, const double *x);

@@ -48,7 +48,7 @@ typedef struct refine_ws {
 
 /* Eigenvalues (ascending, in ev) and eigenvectors (columns of V) of the
  * symmetric k x k A (lower triangle used, destroyed) by cyclic Jacobi. */
-static void jacobi(flexinv_int k, double *A, double *V, double *ev)
+void flexinv_i_jacobi(flexinv_int k, double *A, double *V, double *ev)
 {
     for (flexinv_int j = 0; j < k; j++) {
         for (flexinv_int i = 0; i < j; i++) {
@@ -158,7 +158,7 @@ static flexinv_status ritz(const flexinv_i_csc *Kc, const flexinv_i_csc *Mc, ref
                               (int)linfo);
     }
     LAPACK_dsygst(&one, "L", &lk, w->Ar, &lk, w->Br, &lk, &linfo);
-    jacobi(k, w->Ar, w->Q, w->w);
+    flexinv_i_jacobi(k, w->Ar, w->Q, w->w);
     /* Eigenvectors of the pencil: L^-T V, ascending eigenvalues. */
     LAPACK_dtrtrs("L", "T", "N", &lk, &lk, w->Br, &lk, w->Q, &lk, &linfo);
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)k, (int)k, 1.0, w->X,

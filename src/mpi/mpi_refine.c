@@ -49,75 +49,6 @@ typedef struct mws {
     flexinv_int   nacc;
 } mws;
 
-/* Eigenvalues (ascending) and eigenvectors of the symmetric k x k A (lower
- * triangle used, destroyed) by cyclic Jacobi: refine.c's solver. */
-static void jacobi(flexinv_int k, double *A, double *V, double *ev)
-{
-    for (flexinv_int j = 0; j < k; j++) {
-        for (flexinv_int i = 0; i < j; i++) {
-            A[i + j * k] = A[j + i * k];
-        }
-        for (flexinv_int i = 0; i < k; i++) {
-            V[i + j * k] = i == j ? 1.0 : 0.0;
-        }
-    }
-    for (int sweep = 0; sweep < 60; sweep++) {
-        int rotated = 0;
-        for (flexinv_int p = 0; p < k; p++) {
-            for (flexinv_int q = p + 1; q < k; q++) {
-                double apq = A[p + q * k], app = A[p + p * k], aqq = A[q + q * k];
-                if (fabs(apq) <= DBL_EPSILON * 0.25 * sqrt(fabs(app * aqq)) || apq == 0.0) {
-                    continue;
-                }
-                rotated = 1;
-                double tau = (aqq - app) / (2.0 * apq);
-                double t = (tau >= 0 ? 1.0 : -1.0) / (fabs(tau) + sqrt(1.0 + tau * tau));
-                double c = 1.0 / sqrt(1.0 + t * t), sn = t * c;
-                for (flexinv_int r = 0; r < k; r++) {
-                    double arp = A[r + p * k], arq = A[r + q * k];
-                    A[r + p * k] = c * arp - sn * arq;
-                    A[r + q * k] = sn * arp + c * arq;
-                }
-                for (flexinv_int r = 0; r < k; r++) {
-                    double apr = A[p + r * k], aqr = A[q + r * k];
-                    A[p + r * k] = c * apr - sn * aqr;
-                    A[q + r * k] = sn * apr + c * aqr;
-                }
-                A[p + q * k] = A[q + p * k] = 0.0;
-                for (flexinv_int r = 0; r < k; r++) {
-                    double vrp = V[r + p * k], vrq = V[r + q * k];
-                    V[r + p * k] = c * vrp - sn * vrq;
-                    V[r + q * k] = sn * vrp + c * vrq;
-                }
-            }
-        }
-        if (!rotated) {
-            break;
-        }
-    }
-    for (flexinv_int j = 0; j < k; j++) {
-        ev[j] = A[j + j * k];
-    }
-    for (flexinv_int j = 0; j < k; j++) {
-        flexinv_int best = j;
-        for (flexinv_int i = j + 1; i < k; i++) {
-            if (ev[i] < ev[best]) {
-                best = i;
-            }
-        }
-        if (best != j) {
-            double t = ev[j];
-            ev[j] = ev[best];
-            ev[best] = t;
-            for (flexinv_int r = 0; r < k; r++) {
-                t = V[r + j * k];
-                V[r + j * k] = V[r + best * k];
-                V[r + best * k] = t;
-            }
-        }
-    }
-}
-
 /* x^T (yh + yl) on the own rows as a fresh partial sum. */
 static void dot_part(flexinv_i_dd *acc, flexinv_int n, const double *x, const double *yh,
                      const double *yl)
@@ -188,7 +119,7 @@ static flexinv_status ritz(flexinv_i_mpi_dist *d, mws *w, flexinv_info *info)
     }
     LAPACK_dsygst(&one, "L", &lk, w->Ar, &lk, w->Br, &lk, &linfo);
     double *Q = w->Ar + (size_t)k * (size_t)k; /* second k x k block */
-    jacobi(k, w->Ar, Q, w->w);
+    flexinv_i_jacobi(k, w->Ar, Q, w->w);
     LAPACK_dtrtrs("L", "T", "N", &lk, &lk, w->Br, &lk, Q, &lk, &linfo);
     if (n > 0) {
         cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, (int)k, (int)k, 1.0, w->X,

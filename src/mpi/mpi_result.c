@@ -4,55 +4,16 @@
  * its own: one block owned by the context, the arrays laid out in the
  * same order, so that flexinv_get_result and flexinv_destroy need not
  * know where a result came from.
- *
- * The layout repeats api.c's layout_result (a static function there); the
- * two must stay in step when outputs are added.
+ * The layout is api.c's (flexinv_i_layout_result).
  */
 #include "mpi_internal.h"
 
 #include <string.h>
 
-typedef struct carver {
-    double *next;
-    size_t  count;
-} carver;
-
-static double *take(carver *c, size_t n, int want)
-{
-    if (!want) {
-        return NULL;
-    }
-    double *p = c->next;
-    if (p) {
-        c->next += n;
-    }
-    c->count += n;
-    return p;
-}
-
 size_t flexinv_i_mpi_layout(const flexinv_ctx *ctx, flexinv_result *res, double *base,
                             flexinv_int m, int eigen)
 {
-    const size_t   r = (size_t)ctx->r, mm = (size_t)m, ni = (size_t)ctx->n_i;
-    const unsigned o = flexinv_i_level_outputs(&ctx->set);
-    carver         c = {base, 0};
-    res->interior_dofs = (const flexinv_int *)take(&c, ni ? ni : 1, 1);
-    res->I_o = take(&c, r * r, (o & FLEXINV_OUT_I_O) != 0);
-    res->R = take(&c, (size_t)ctx->n * r, (o & FLEXINV_OUT_R) != 0);
-    res->M_of = take(&c, r * mm, (o & FLEXINV_OUT_M_OF) != 0);
-    res->M_ff = take(&c, mm * mm, (o & FLEXINV_OUT_M_FF) != 0);
-    res->K_ff = take(&c, mm * mm, (o & FLEXINV_OUT_K_FF) != 0);
-    res->omega = take(&c, mm, (o & FLEXINV_OUT_OMEGA) != 0);
-    res->Phi = take(&c, ni * mm, (o & FLEXINV_OUT_PHI) != 0);
-    res->rel_residual = take(&c, mm, eigen);
-    res->lambda_bound = take(&c, mm, eigen);
-    res->angle_bound = take(&c, mm, eigen);
-    res->M_of_bound = take(&c, mm, eigen && (o & FLEXINV_OUT_M_OF));
-    res->M_ff_bound = take(&c, mm, eigen);
-    res->I5 = take(&c, 3 * mm * mm, (o & FLEXINV_OUT_I5) != 0);
-    res->I8 = take(&c, 9 * mm, (o & FLEXINV_OUT_I8) != 0);
-    res->I9 = take(&c, 9 * mm * mm, (o & FLEXINV_OUT_I9) != 0);
-    return c.count;
+    return flexinv_i_layout_result(ctx, res, base, m, eigen);
 }
 
 void flexinv_i_mpi_install(flexinv_ctx *ctx, flexinv_result *res, double *block, flexinv_int m,
