@@ -507,7 +507,8 @@ FLEXINV_API unsigned flexinv_capabilities(void);
 /** Static English text for any status value; "unknown status" outside the range. */
 FLEXINV_API const char *flexinv_strerror(int status);
 
-/** Name of a flexinv_backend: "auto", "dense", "banded", "sparse"; NULL if out of range. */
+/** Name of a flexinv_backend: "auto", "dense", "banded", "sparse", and "slepc" for the
+ *  distributed backend's FLEXINV_BACKEND_SLEPC (4, flexinv_mpi.h); NULL if out of range. */
 FLEXINV_API const char *flexinv_backend_name(int backend);
 
 /** Name of a component: "ux".."rz"; with rigid != 0 "tx".."rz". NULL if out of range. */

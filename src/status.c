@@ -60,9 +60,10 @@ const char *flexinv_strerror(int status)
 
 const char *flexinv_backend_name(int backend)
 {
-    static const char *const names[4] = {"auto", "dense", "banded", "sparse"};
-    return backend >= FLEXINV_BACKEND_AUTO && backend <= FLEXINV_BACKEND_SPARSE ? names[backend]
-                                                                                : NULL;
+    /* 4: FLEXINV_BACKEND_SLEPC of flexinv_mpi.h, as info.backend_used reports it. */
+    static const char *const names[5] = {"auto", "dense", "banded", "sparse", "slepc"};
+    return backend >= FLEXINV_BACKEND_AUTO && backend <= FLEXINV_BACKEND_SPARSE + 1 ? names[backend]
+                                                                                    : NULL;
 }
 
 const char *flexinv_component_name(int component, int rigid)

@@ -19,12 +19,12 @@ int main(void)
     CHECK(strcmp(FLEXINV_PROJECT_VERSION, macros) == 0, "CMake project version %s, macros %s",
           FLEXINV_PROJECT_VERSION, macros);
     /* Backend names, bounded on both sides. */
-    static const char *want[4] = {"auto", "dense", "banded", "sparse"};
-    for (int b = FLEXINV_BACKEND_AUTO; b <= FLEXINV_BACKEND_SPARSE; b++) {
+    static const char *want[5] = {"auto", "dense", "banded", "sparse", "slepc"};
+    for (int b = FLEXINV_BACKEND_AUTO; b <= FLEXINV_BACKEND_SPARSE + 1; b++) {
         const char *s = flexinv_backend_name(b);
         CHECK(s && strcmp(s, want[b]) == 0, "backend %d named %s", b, s ? s : "(null)");
     }
-    CHECK(flexinv_backend_name(-1) == NULL && flexinv_backend_name(4) == NULL,
+    CHECK(flexinv_backend_name(-1) == NULL && flexinv_backend_name(5) == NULL,
           "out-of-range backends have no name");
     return harness_summary("test_version");
 }
