@@ -195,6 +195,52 @@ size_t flexinv_i_layout_result(const flexinv_ctx *ctx, flexinv_result *res, doub
     return c.count;
 }
 
+void flexinv_i_model_outputs(const flexinv_ctx *ctx, flexinv_result *res, flexinv_int m,
+                             int hstruct)
+{
+    const unsigned o = flexinv_i_level_outputs(&ctx->set);
+    memcpy((flexinv_int *)res->interior_dofs, ctx->interior,
+           sizeof(flexinv_int) * (size_t)ctx->n_i);
+    if (res->I_o) {
+        memcpy((double *)res->I_o, ctx->I_o, sizeof(double) * (size_t)(ctx->r * ctx->r));
+    }
+    if (res->R) {
+        memcpy((double *)res->R, ctx->R, sizeof(double) * (size_t)(ctx->n * ctx->r));
+    }
+    res->n_dofs = ctx->n;
+    res->n_interior = ctx->n_i;
+    res->n_rigid = ctx->r;
+    res->n_modes = m;
+    res->mass_structure = (o & FLEXINV_OUT_HIGHER) ? hstruct : -1;
+    for (int j = 0; j < 6; j++) {
+        res->rigid_components[j] = j < ctx->r ? ctx->rigid[j] : -1;
+    }
+}
+
+void flexinv_i_mode_diagnostics(const flexinv_i_modes *md, const double *Mff, flexinv_int m,
+                                int eigen, flexinv_result *res, flexinv_info *info)
+{
+    for (flexinv_int j = 0; j < m; j++) {
+        for (flexinv_int i = 0; i < j; i++) {
+            double d = Mff[i + i * m] * Mff[j + j * m];
+            double e = d > 0.0 ? fabs(Mff[i + j * m]) / sqrt(d) : INFINITY;
+            info->max_orth_error = fmax(info->max_orth_error, e);
+        }
+    }
+    if (!eigen && info->max_orth_error > 1e-6) {
+        info->warnings |= FLEXINV_W_BASIS_NOT_ORTHOGONAL;
+    }
+    if (eigen) {
+        for (flexinv_int j = 0; j < m; j++) {
+            info->max_rel_residual = fmax(info->max_rel_residual, md->rel_residual[j]);
+            info->max_rel_lambda_bound = fmax(info->max_rel_lambda_bound, md->lambda_bound[j]);
+        }
+        memcpy((double *)res->rel_residual, md->rel_residual, sizeof(double) * (size_t)m);
+        memcpy((double *)res->lambda_bound, md->lambda_bound, sizeof(double) * (size_t)m);
+        memcpy((double *)res->angle_bound, md->angle_bound, sizeof(double) * (size_t)m);
+    }
+}
+
 flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
 {
     flexinv_info local;
@@ -366,24 +412,8 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
 
         /* Diagnostics. */
         double td = flexinv_i_now();
-        for (flexinv_int j = 0; j < m; j++) {
-            for (flexinv_int i = 0; i < j; i++) {
-                double d = Mff[i + i * m] * Mff[j + j * m];
-                double e = d > 0.0 ? fabs(Mff[i + j * m]) / sqrt(d) : INFINITY;
-                info->max_orth_error = fmax(info->max_orth_error, e);
-            }
-        }
-        if (!eigen && info->max_orth_error > 1e-6) {
-            info->warnings |= FLEXINV_W_BASIS_NOT_ORTHOGONAL;
-        }
+        flexinv_i_mode_diagnostics(&md, Mff, m, eigen, &res, info);
         if (eigen) {
-            for (flexinv_int j = 0; j < m; j++) {
-                info->max_rel_residual = fmax(info->max_rel_residual, md.rel_residual[j]);
-                info->max_rel_lambda_bound = fmax(info->max_rel_lambda_bound, md.lambda_bound[j]);
-            }
-            memcpy((double *)res.rel_residual, md.rel_residual, sizeof(double) * (size_t)m);
-            memcpy((double *)res.lambda_bound, md.lambda_bound, sizeof(double) * (size_t)m);
-            memcpy((double *)res.angle_bound, md.angle_bound, sizeof(double) * (size_t)m);
             /* M_of_bound only when M_of is asked for (NULL skips it). */
             st = flexinv_i_bounds(ctx, fac, &md, tdof, res.M_of, Mff, (double *)res.M_of_bound,
                                   (double *)res.M_ff_bound, cscale);
@@ -395,22 +425,7 @@ flexinv_status flexinv_compute(flexinv_ctx *ctx, flexinv_info *info)
         info->t_diagnostics = flexinv_i_now() - td;
     }
 
-    /* Outputs that depend only on the model. */
-    memcpy((flexinv_int *)res.interior_dofs, ctx->interior, sizeof(flexinv_int) * (size_t)n);
-    if (res.I_o) {
-        memcpy((double *)res.I_o, ctx->I_o, sizeof(double) * (size_t)(ctx->r * ctx->r));
-    }
-    if (res.R) {
-        memcpy((double *)res.R, ctx->R, sizeof(double) * (size_t)(ctx->n * ctx->r));
-    }
-    res.n_dofs = ctx->n;
-    res.n_interior = n;
-    res.n_rigid = ctx->r;
-    res.n_modes = m;
-    res.mass_structure = (o & FLEXINV_OUT_HIGHER) ? hstruct : -1;
-    for (int j = 0; j < 6; j++) {
-        res.rigid_components[j] = j < ctx->r ? ctx->rigid[j] : -1;
-    }
+    flexinv_i_model_outputs(ctx, &res, m, hstruct);
 
 done:
     if (fac) {

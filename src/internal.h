@@ -321,6 +321,13 @@ FLEXINV_HIDDEN void flexinv_i_jacobi(flexinv_int k, double *A, double *V, double
  * returns the number of doubles (api.c). */
 FLEXINV_HIDDEN size_t flexinv_i_layout_result(const flexinv_ctx *ctx, flexinv_result *res,
                                               double *base, flexinv_int m, int eigen);
+/* The outputs that depend only on the model, and the result's counts. */
+FLEXINV_HIDDEN void flexinv_i_model_outputs(const flexinv_ctx *ctx, flexinv_result *res,
+                                            flexinv_int m, int hstruct);
+/* Orthogonality and residual figures into info, per-mode figures into res. */
+FLEXINV_HIDDEN void flexinv_i_mode_diagnostics(const flexinv_i_modes *md, const double *Mff,
+                                               flexinv_int m, int eigen, flexinv_result *res,
+                                               flexinv_info *info);
 /* Interior dof at which a mode is normalised (scale-invariant), -1 for
  * mass normalisation. */
 FLEXINV_HIDDEN flexinv_int flexinv_i_norm_dof(const flexinv_ctx *ctx, const double *x);

@@ -690,7 +690,7 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
     memset(&md, 0, sizeof md);
     double      *block = NULL, *scratch = NULL, *full = NULL, *X0 = NULL, *lam0 = NULL;
     flexinv_int *tdof = NULL;
-    size_t       count = flexinv_i_mpi_layout(ctx, &res, NULL, m, eigen);
+    size_t       count = flexinv_i_layout_result(ctx, &res, NULL, m, eigen);
     block = flexinv_i_alloc_mat(mem, (flexinv_int)count, 1);
     if (!block) {
         st = flexinv_i_fail(info, FLEXINV_E_NOMEM, "no memory for the result (%zu doubles)", count);
@@ -699,7 +699,7 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
         (st = flexinv_i_mpi_dist_setup(ctx, comm, &d, info)) != FLEXINV_OK) {
         goto done;
     }
-    flexinv_i_mpi_layout(ctx, &res, block, m, eigen);
+    flexinv_i_layout_result(ctx, &res, block, m, eigen);
     const flexinv_int nl = d.nloc ? d.nloc : 1;
     {
         /* Own rows of X and its four products, 13 per-mode arrays,
@@ -894,24 +894,8 @@ flexinv_status flexinv_compute_mpi(flexinv_ctx *ctx, MPI_Comm comm,
 
     /* ---- diagnostics ---- */
     double td = flexinv_i_now();
-    for (flexinv_int j = 0; j < m; j++) {
-        for (flexinv_int i = 0; i < j; i++) {
-            double q = Mff[i + i * m] * Mff[j + j * m];
-            double e = q > 0.0 ? fabs(Mff[i + j * m]) / sqrt(q) : INFINITY;
-            info->max_orth_error = fmax(info->max_orth_error, e);
-        }
-    }
-    if (!eigen && info->max_orth_error > 1e-6) {
-        info->warnings |= FLEXINV_W_BASIS_NOT_ORTHOGONAL;
-    }
+    flexinv_i_mode_diagnostics(&md, Mff, m, eigen, &res, info);
     if (eigen) {
-        for (flexinv_int j = 0; j < m; j++) {
-            info->max_rel_residual = fmax(info->max_rel_residual, md.rel_residual[j]);
-            info->max_rel_lambda_bound = fmax(info->max_rel_lambda_bound, md.lambda_bound[j]);
-        }
-        memcpy((double *)res.rel_residual, md.rel_residual, sizeof(double) * (size_t)m);
-        memcpy((double *)res.lambda_bound, md.lambda_bound, sizeof(double) * (size_t)m);
-        memcpy((double *)res.angle_bound, md.angle_bound, sizeof(double) * (size_t)m);
         bounds(&md, tdof, xt, r, res.M_of, Mff, (double *)res.M_of_bound, (double *)res.M_ff_bound,
                cscale);
     }

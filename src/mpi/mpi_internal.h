@@ -139,9 +139,6 @@ FLEXINV_HIDDEN flexinv_status flexinv_i_mpi_refine(flexinv_ctx *ctx, flexinv_i_m
 
 /* ---- result (mpi_result.c) ---------------------------------------------- */
 
-/* Lays out (base NULL: counts) the result arrays as flexinv_compute does. */
-FLEXINV_HIDDEN size_t flexinv_i_mpi_layout(const flexinv_ctx *ctx, flexinv_result *res,
-                                           double *base, flexinv_int m, int eigen);
 /* Fills the model-dependent part of res and installs block as the
  * context's result (the previous one is freed). */
 FLEXINV_HIDDEN void flexinv_i_mpi_install(flexinv_ctx *ctx, flexinv_result *res, double *block,
